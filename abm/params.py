@@ -1,0 +1,249 @@
+"""The parameter schema of the foraging controllers: the one place that spells
+each parameter's name, meaning, unit, bounds and default.
+
+Two rule sets (DESIGN.md section 2):
+
+* ``iant13``: the 13 parameters of the paper's robots (iAnt-Sim 2013,
+  facts section 1.1), linear threshold decisions ``U < n/t + c``.
+* ``cpfa7``: the 7-parameter CPFA of Hecker and Moses (iAnt-Sim HEAD, facts
+  section 2.1), Poisson-CDF decisions.
+
+The kernel, the GA, the exporters and the firmware header all read this
+module; the kernel reads parameters by the index constants defined here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from abm.errors import ConfigError
+
+__all__ = [
+    "Param",
+    "RuleSet",
+    "RULE_SETS",
+    "IANT13",
+    "CPFA7",
+    "rule_set",
+]
+
+
+@dataclass(frozen=True)
+class Param:
+    """One evolvable controller parameter.
+
+    ``low``/``high`` are the closed bounds every genome is kept inside;
+    ``init`` is how a random genome draws it: ``("uniform", a, b)`` or
+    ``("exponential", rate)`` (clipped to the bounds).
+    """
+
+    name: str
+    meaning: str
+    unit: str
+    low: float
+    high: float
+    default: float
+    init: tuple
+
+    def check(self, value: float, where: str = "") -> float:
+        """Return ``value`` as a float, or raise ConfigError naming the range."""
+        label = f"{where}{self.name}"
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise ConfigError(
+                f"{label} must be a number in [{self.low:g}, {self.high:g}] ({self.unit}), "
+                f"got {value!r}"
+            )
+        v = float(value)
+        if not math.isfinite(v) or v < self.low or v > self.high:
+            raise ConfigError(
+                f"{label} = {v!r} is out of bounds; allowed range [{self.low:g}, {self.high:g}] "
+                f"({self.unit})"
+            )
+        return v
+
+
+@dataclass(frozen=True)
+class RuleSet:
+    """A controller: its id (as the kernel sees it), name and ordered parameters."""
+
+    id: int
+    name: str
+    description: str
+    params: tuple[Param, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    @property
+    def size(self) -> int:
+        return len(self.params)
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    @property
+    def lows(self) -> np.ndarray:
+        return np.array([p.low for p in self.params], dtype=np.float64)
+
+    @property
+    def highs(self) -> np.ndarray:
+        return np.array([p.high for p in self.params], dtype=np.float64)
+
+    def defaults(self) -> np.ndarray:
+        """The default parameter vector (float64, schema order)."""
+        return np.array([p.default for p in self.params], dtype=np.float64)
+
+    def vector(self, values: Mapping[str, float] | None = None, where: str = "") -> np.ndarray:
+        """Defaults overridden by ``values`` (name -> value), validated.
+
+        Unknown names and out-of-bounds values raise ConfigError.
+        """
+        out = self.defaults()
+        for key, val in (values or {}).items():
+            if key not in self.names:
+                raise ConfigError(
+                    f"unknown parameter {where}{key!r} for controller {self.name!r}; "
+                    f"known: {', '.join(self.names)}"
+                )
+            i = self.index(key)
+            out[i] = self.params[i].check(val, where)
+        return out
+
+    def validate_vector(self, vec, where: str = "") -> np.ndarray:
+        """Check a full vector (schema order): length, finiteness and bounds."""
+        arr = np.asarray(vec, dtype=np.float64)
+        if arr.shape != (self.size,):
+            raise ConfigError(
+                f"{where or 'parameters'}: expected {self.size} values for {self.name} "
+                f"({', '.join(self.names)}), got {arr.size}"
+            )
+        for p, v in zip(self.params, arr):
+            p.check(float(v), where)
+        return arr
+
+    def as_dict(self, vec) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.names, np.asarray(vec, dtype=np.float64))}
+
+    def random(self, rng: np.random.Generator) -> np.ndarray:
+        """A random genome drawn from each parameter's ``init`` distribution."""
+        out = np.empty(self.size)
+        for i, p in enumerate(self.params):
+            kind = p.init[0]
+            if kind == "uniform":
+                out[i] = rng.uniform(p.init[1], p.init[2])
+            elif kind == "exponential":
+                out[i] = rng.exponential(1.0 / p.init[1])
+            else:  # pragma: no cover - schema is static
+                raise ValueError(kind)
+        return np.clip(out, self.lows, self.highs)
+
+
+_TWO_PI = 2.0 * math.pi
+_FOUR_PI = 4.0 * math.pi
+
+# --- iant13: the paper's 13 parameters (facts 1.1). Column order is
+# iAnt-Sim's bestParameters.csv (facts 1.7). Defaults are the evolved values
+# run on the physical robots and the server in the paper's trial (facts 1.9).
+IANT13 = RuleSet(
+    id=0,
+    name="iant13",
+    description="iAnt 2013 (Bezzo et al.): 13 parameters, linear threshold rules",
+    params=(
+        Param("decayRate", "pheromone decay per tick: w <- w (1 - decayRate)^dt",
+              "1/tick", 0.0, 1.0, 0.004753, ("uniform", 0.0, 0.05)),
+        Param("walkDropRate", "chance per travel tick that an uninformed departing robot starts searching",
+              "1/tick", 0.0, 1.0, 0.133447, ("uniform", 0.0, 1.0)),
+        Param("searchGiveupRate", "chance per search step of giving up and returning to the nest",
+              "1/search step", 0.0, 1.0, 0.075, ("uniform", 0.0, 0.1)),
+        Param("trailDropRate", "chance per travel tick that a pheromone follower stops early",
+              "1/tick", 0.0, 1.0, 0.001625, ("uniform", 0.0, 0.1)),
+        Param("dirDevConst", "omega: SD of the turning angle on an uninformed walk",
+              "rad", 0.0, _TWO_PI, 0.538335, ("uniform", 0.0, math.pi)),
+        Param("dirDevCoeff", "gamma: extra turning SD at the start of an informed walk",
+              "rad", 0.0, _TWO_PI, 2.189899, ("uniform", 0.0, math.pi)),
+        Param("dirTimePow", "delta: power-law decay of the extra SD with search steps",
+              "1", 0.0, 5.0, 0.016253, ("uniform", 0.0, 1.0)),
+        Param("densityThreshold", "t_p: lay a pheromone if U < n/t_p + c_p",
+              "tags", 0.01, 8.0, 0.582126, ("uniform", 0.01, 8.0)),
+        Param("densityConstant", "c_p: offset of the laying rule",
+              "1", -1.0, 1.0, 0.212831, ("uniform", -1.0, 1.0)),
+        Param("densityPatchThreshold", "t_f: site fidelity if U < n/t_f + c_f",
+              "tags", 0.01, 8.0, 1.9153, ("uniform", 0.01, 8.0)),
+        Param("densityPatchConstant", "c_f: offset of the site-fidelity rule",
+              "1", -1.0, 1.0, 0.893526, ("uniform", -1.0, 1.0)),
+        Param("densityInfluenceThreshold", "t_h: follow a pheromone if U > n/t_h + c_h",
+              "tags", 0.01, 8.0, 7.27226, ("uniform", 0.01, 8.0)),
+        Param("densityInfluenceConstant", "c_h: offset of the following rule",
+              "1", -1.0, 1.0, -0.111618, ("uniform", -1.0, 1.0)),
+    ),
+)
+
+# --- cpfa7: iAnt-Sim HEAD (facts 2.1), column order of its CSV (facts 2.7);
+# bounds from CPFA-ARGoS's evolver (facts 3); defaults from the sample
+# evolvedParameters.plist of iAnt-Sim-CLI (robots facts 3).
+CPFA7 = RuleSet(
+    id=1,
+    name="cpfa7",
+    description="CPFA (Hecker & Moses 2015): 7 parameters, Poisson-CDF rules",
+    params=(
+        Param("pheromoneDecayRate", "lambda_pd: pheromone decay w <- w exp(-lambda_pd dt)",
+              "1/tick", 0.0, 20.0, 0.00828, ("exponential", 10.0)),
+        Param("travelGiveUpProbability", "p_s: chance per travel tick that an uninformed robot starts searching",
+              "1/tick", 0.0, 1.0, 0.3228, ("uniform", 0.0, 1.0)),
+        Param("searchGiveUpProbability", "p_r: chance per search step of giving up and returning",
+              "1/search step", 0.0, 1.0, 0.00077, ("uniform", 0.0, 1.0)),
+        Param("uninformedSearchCorrelation", "omega: SD of the turning angle on an uninformed walk",
+              "rad", 0.0, _FOUR_PI, 0.2799, ("uniform", 0.0, _FOUR_PI)),
+        Param("informedSearchCorrelationDecayRate", "lambda_id: decay of the extra informed SD (4 pi - omega) e^(-lambda t)",
+              "1/search step", 0.0, 20.0, 0.2517, ("exponential", 5.0)),
+        Param("pheromoneLayingRate", "lambda_lp: lay a pheromone if U < PoissonCDF(k; lambda_lp)",
+              "1", 0.0, 20.0, 4.42, ("uniform", 0.0, 20.0)),
+        Param("siteFidelityRate", "lambda_sf: site fidelity if U < PoissonCDF(k; lambda_sf)",
+              "1", 0.0, 20.0, 3.533, ("uniform", 0.0, 20.0)),
+    ),
+)
+
+RULE_SETS: dict[str, RuleSet] = {IANT13.name: IANT13, CPFA7.name: CPFA7}
+RULE_SET_BY_ID: dict[int, RuleSet] = {IANT13.id: IANT13, CPFA7.id: CPFA7}
+
+
+def rule_set(name: str) -> RuleSet:
+    """The rule set called ``name``, or a ConfigError listing the choices."""
+    try:
+        return RULE_SETS[name]
+    except (KeyError, TypeError):
+        raise ConfigError(
+            f"controller = {name!r} is not a rule set; allowed: {', '.join(RULE_SETS)}"
+        ) from None
+
+
+# Kernel-side index constants (numba reads module globals as constants).
+CTRL_IANT13 = IANT13.id
+CTRL_CPFA7 = CPFA7.id
+
+I13_DECAY = IANT13.index("decayRate")
+I13_WALK_DROP = IANT13.index("walkDropRate")
+I13_SEARCH_GIVEUP = IANT13.index("searchGiveupRate")
+I13_TRAIL_DROP = IANT13.index("trailDropRate")
+I13_OMEGA = IANT13.index("dirDevConst")
+I13_GAMMA = IANT13.index("dirDevCoeff")
+I13_DELTA = IANT13.index("dirTimePow")
+I13_LAY_T = IANT13.index("densityThreshold")
+I13_LAY_C = IANT13.index("densityConstant")
+I13_FID_T = IANT13.index("densityPatchThreshold")
+I13_FID_C = IANT13.index("densityPatchConstant")
+I13_FOL_T = IANT13.index("densityInfluenceThreshold")
+I13_FOL_C = IANT13.index("densityInfluenceConstant")
+
+C7_DECAY = CPFA7.index("pheromoneDecayRate")
+C7_TRAVEL_GIVEUP = CPFA7.index("travelGiveUpProbability")
+C7_SEARCH_GIVEUP = CPFA7.index("searchGiveUpProbability")
+C7_OMEGA = CPFA7.index("uninformedSearchCorrelation")
+C7_INFORMED_DECAY = CPFA7.index("informedSearchCorrelationDecayRate")
+C7_LAY = CPFA7.index("pheromoneLayingRate")
+C7_FIDELITY = CPFA7.index("siteFidelityRate")
