@@ -1,0 +1,262 @@
+"""Build a foraging world from a config: SI units to cells and ticks, the tag
+layout, the drone's lawnmower path, and every state array, allocated once.
+
+Seeding (DESIGN.md section 4): a world's root SeedSequence has children
+0 (the tag layout), 1 (the world stream: movement noise, detection, sensor
+error, server, drone) and 2 (robot i's decision seed is child (2, i)). A GA
+passes one ``layout_seed`` to every individual of a generation so that they
+all meet the same layout (common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from abm.config import Config
+from abm.kernels.foraging import edge_target
+from abm.kernels.state import (
+    DEPARTING,
+    DR_X,
+    DR_Y,
+    N_COUNTERS,
+    N_DELIVERY_COLS,
+    N_DRONE_COLS,
+    N_LOG_COLS,
+    N_PH_COLS,
+    N_ROBOT_COLS,
+    N_TRACE_COLS,
+    R_CARRY,
+    R_NEIGH,
+    R_STATE,
+    R_X,
+    R_Y,
+    R_TX,
+    R_TY,
+    Settings,
+)
+from abm.layouts import TagLayout, pile_sizes, place
+from abm.rng import (
+    as_seed_sequence,
+    child,
+    decision_seed_from_seedseq,
+    decision_stream,
+    stream_from_seedseq,
+    streams_array,
+)
+
+# Sensor error measured on the physical iAnts (facts 2.5): SD per axis =
+# max(slope * d + intercept, 0), d the distance from the nest. Intercepts in m.
+OBSERVED_ERROR = {
+    "localisation": ((0.164, -0.153), (0.166, -0.161)),
+    "travel": ((0.045, 0.0932), (0.173, -0.139)),
+    "p_tag": 0.55,
+    "p_neighbour": 0.43,
+}
+
+
+@dataclass
+class World:
+    """All state of one run, as :func:`abm.kernels.foraging.run_foraging` takes it.
+
+    Array layouts (columns) are those of :mod:`abm.kernels.state`.
+    """
+
+    config: Config
+    settings: Settings
+    params: np.ndarray  # float64, schema order
+    rs: np.ndarray  # int64[R, N_ROBOT_COLS] robot state
+    heading: np.ndarray  # float64[R] rad
+    rrng: np.ndarray  # uint64[R, 2] robot decision streams
+    grid: np.ndarray  # int32[H, W] tag index or -1
+    picked: np.ndarray  # uint8[n_tags]
+    ph: np.ndarray  # int64[cap, N_PH_COLS] pheromone list
+    phw: np.ndarray  # float64[cap] pheromone weights
+    plog: np.ndarray  # int64[cap, N_LOG_COLS] lay events
+    counters: np.ndarray  # int64[N_COUNTERS]
+    deliv: np.ndarray  # int64[n_tags, N_DELIVERY_COLS]
+    path: np.ndarray  # float64[K, 2] drone loop, cells
+    seg_len: np.ndarray  # float64[K - 1]
+    dstate: np.ndarray  # float64[N_DRONE_COLS]
+    roundels: np.ndarray  # float64[M, 2] roundel positions, cells
+    reports: np.ndarray  # int64[M] waypoints laid per roundel
+    bstart: np.ndarray  # int64 CSR starts of the roundel buckets
+    bitems: np.ndarray  # int64 roundel indices per bucket, ascending
+    scratch: np.ndarray  # int64[max(M, 1)]
+    trace: np.ndarray  # int32[T, R, N_TRACE_COLS] (T = 0 when not recorded)
+    trace_drone: np.ndarray  # float32[T, 2]
+    wrng: np.ndarray  # uint64[1, 2] world stream
+    gains: np.ndarray  # float64[8] scratch
+    layout: TagLayout
+    roundel_piles: np.ndarray  # pile index of each roundel
+    decision_seeds: np.ndarray  # uint32 per robot (firmware ``seed,<n>``)
+    seed_entropy: int
+    seed_spawn_key: tuple
+
+    KERNEL_ARGS = ("settings", "params", "rs", "heading", "rrng", "grid", "picked", "ph", "phw",
+                   "plog", "counters", "deliv", "path", "seg_len", "dstate", "roundels",
+                   "reports", "bstart", "bitems", "scratch", "trace", "trace_drone", "wrng",
+                   "gains")
+
+    def kernel_args(self) -> tuple:
+        """The arguments of :func:`abm.kernels.foraging.run_foraging`, in order."""
+        return tuple(getattr(self, a) for a in self.KERNEL_ARGS)
+
+    @property
+    def cell_m(self) -> float:
+        return float(self.config["cell_m"])
+
+    @property
+    def tick_s(self) -> float:
+        return float(self.config["tick_s"])
+
+
+def grid_size(config: Config) -> tuple[int, int]:
+    """Arena size in cells (width, height), rounded to whole cells."""
+    return (round(config["arena.width_m"] / config["cell_m"]),
+            round(config["arena.height_m"] / config["cell_m"]))
+
+
+def tick_count(config: Config) -> int:
+    return round(config["duration_s"] / config["tick_s"])
+
+
+def make_settings(config: Config, trace: bool = False) -> Settings:
+    """The kernel's scalar settings, converted to cells and ticks."""
+    c = config
+    cell = c["cell_m"]
+    width, height = grid_size(c)
+    if c["error.model"] == "observed":
+        (lax, lbx), (lay, lby) = OBSERVED_ERROR["localisation"]
+        (tax, tbx), (tay, tby) = OBSERVED_ERROR["travel"]
+        p_tag, p_nb = OBSERVED_ERROR["p_tag"], OBSERVED_ERROR["p_neighbour"]
+    else:
+        lax = lbx = lay = lby = tax = tbx = tay = tby = 0.0
+        p_tag = p_nb = 1.0
+    view = c["drone.view_radius_m"] / cell
+    bucket = max(view, 1.0)
+    return Settings(
+        width=width, height=height, nest_x=width // 2, nest_y=height // 2,
+        ticks=tick_count(c), controller=c.rule_set.id,
+        search_delay=int(c["search.delay_ticks"]), turn_every=int(c["search.turn_every"]),
+        scan_ticks=round(c["search.neighbour_scan_s"] / c["tick_s"]),
+        p_tag=float(p_tag), p_neighbour=float(p_nb),
+        loc_ax=lax, loc_bx=lbx / cell, loc_ay=lay, loc_by=lby / cell,
+        trv_ax=tax, trv_bx=tbx / cell, trv_ay=tay, trv_by=tby / cell,
+        ph_threshold=float(c["pheromones.removal_threshold"]),
+        drone_on=bool(c["drone.enabled"]),
+        drone_speed=c["drone.speed_m_s"] * c["tick_s"] / cell,
+        view_radius=view, phi=c["drone.phi_m"] / cell,
+        drone_sigma=c["drone.position_error_m"] / cell,
+        waypoint_weight=float(c["drone.waypoint_weight"]),
+        max_reports=int(c["drone.max_reports"]),
+        bucket_size=bucket, nbx=max(1, math.ceil(width / bucket)),
+        nby=max(1, math.ceil(height / bucket)),
+        record_trace=bool(trace),
+    )
+
+
+def lawnmower_loop(width: int, height: int, lane_cells: float) -> np.ndarray:
+    """Closed boustrophedon loop over the arena (cells): lanes along x, there and back.
+
+    Lanes are evenly spread so that none is further than ``lane_cells``
+    apart; each runs between margins of half a lane from the walls.
+    """
+    lanes = max(1, math.ceil(height / lane_cells))
+    sp = height / lanes
+    margin = min(sp / 2.0, width / 4.0)
+    x0, x1 = -0.5 + margin, width - 0.5 - margin
+    pts = []
+    for k in range(lanes):
+        y = -0.5 + sp * (k + 0.5)
+        pts += [(x0, y), (x1, y)] if k % 2 == 0 else [(x1, y), (x0, y)]
+    loop = pts + pts[-2::-1]
+    out = [loop[0]]
+    for p in loop[1:]:
+        if p != out[-1]:
+            out.append(p)
+    return np.array(out, dtype=np.float64)
+
+
+def roundel_buckets(settings: Settings, roundels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CSR buckets of roundel indices on a grid of ``bucket_size`` cells.
+
+    Returns (starts, items): bucket b holds items[starts[b]:starts[b + 1]],
+    in ascending roundel order.
+    """
+    bs, nbx, nby = settings.bucket_size, settings.nbx, settings.nby
+    bxi = np.clip(np.floor((roundels[:, 0] + 0.5) / bs).astype(np.int64), 0, nbx - 1)
+    byi = np.clip(np.floor((roundels[:, 1] + 0.5) / bs).astype(np.int64), 0, nby - 1)
+    bucket = byi * nbx + bxi
+    items = np.argsort(bucket, kind="stable").astype(np.int64)
+    starts = np.zeros(nbx * nby + 1, np.int64)
+    np.add.at(starts, bucket + 1, 1)
+    return np.cumsum(starts), items
+
+
+def build_layout(config: Config, layout_seed) -> TagLayout:
+    """Place the config's tags with a layout SeedSequence."""
+    width, height = grid_size(config)
+    cell = config["cell_m"]
+    sizes = pile_sizes(config["tags.layout"], config["tags.count"], config["tags.piles"],
+                       config["tags.clusters"])
+    stream = streams_array([stream_from_seedseq(as_seed_sequence(layout_seed))])
+    return place(sizes, width, height, (width // 2, height // 2),
+                 round(config["tags.pile_radius_m"] / cell),
+                 config["tags.min_separation_m"] / cell,
+                 config["tags.nest_clearance_m"] / cell, stream)
+
+
+def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False) -> World:
+    """Allocate and initialise the whole state of one run.
+
+    ``seed``: int or SeedSequence (the run's root); ``layout_seed`` replaces
+    its layout child (common random numbers); ``trace`` records every agent's
+    cell and state per tick. Every robot starts at the nest, departing to a
+    random edge cell (facts 1.4, step 1), drawn from the world stream before
+    the first tick, robot by robot.
+    """
+    root = as_seed_sequence(seed)
+    layout = build_layout(config, child(root, 0) if layout_seed is None else layout_seed)
+    s = make_settings(config, trace)
+    nrob = int(config["robots.count"])
+    seeds = np.array([decision_seed_from_seedseq(child(root, 2, i)) for i in range(nrob)],
+                     dtype=np.uint32)
+    rs = np.zeros((nrob, N_ROBOT_COLS), np.int64)
+    rs[:, R_X] = s.nest_x
+    rs[:, R_Y] = s.nest_y
+    rs[:, R_STATE] = DEPARTING
+    rs[:, R_CARRY] = -1
+    rs[:, R_NEIGH] = -1
+    ntags = len(layout.x)
+
+    path = lawnmower_loop(s.width, s.height, config["drone.lane_spacing_m"] / config["cell_m"])
+    piles = np.flatnonzero(layout.sizes >= config["drone.min_cluster_size"])
+    roundels = np.column_stack([layout.centre_x[piles], layout.centre_y[piles]]).astype(
+        np.float64).reshape(-1, 2)
+    bstart, bitems = roundel_buckets(s, roundels)
+    cap = ntags + len(piles) * s.max_reports + 1
+    dstate = np.zeros(N_DRONE_COLS)
+    dstate[DR_X], dstate[DR_Y] = path[0]
+    tt = s.ticks if trace else 0
+    world = World(
+        config=config, settings=s, params=config.parameters.copy(), rs=rs,
+        heading=np.zeros(nrob), rrng=streams_array([decision_stream(int(x)) for x in seeds]),
+        grid=layout.grid.copy(), picked=np.zeros(ntags, np.uint8),
+        ph=np.zeros((cap, N_PH_COLS), np.int64), phw=np.zeros(cap),
+        plog=np.zeros((cap, N_LOG_COLS), np.int64), counters=np.zeros(N_COUNTERS, np.int64),
+        deliv=np.zeros((ntags, N_DELIVERY_COLS), np.int64),
+        path=path, seg_len=np.hypot(np.diff(path[:, 0]), np.diff(path[:, 1])), dstate=dstate,
+        roundels=roundels, reports=np.zeros(len(piles), np.int64), bstart=bstart,
+        bitems=bitems, scratch=np.zeros(max(len(piles), 1), np.int64),
+        trace=np.zeros((tt, nrob, N_TRACE_COLS), np.int32),
+        trace_drone=np.zeros((tt, 2), np.float32),
+        wrng=streams_array([stream_from_seedseq(child(root, 1))]), gains=np.zeros(8),
+        layout=layout, roundel_piles=piles, decision_seeds=seeds,
+        seed_entropy=int(root.entropy), seed_spawn_key=tuple(root.spawn_key),
+    )
+    for r in range(nrob):
+        rs[r, R_TX], rs[r, R_TY] = edge_target(s, world.wrng)
+    return world
