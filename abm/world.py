@@ -68,10 +68,9 @@ class World:
     settings: Settings
     params: np.ndarray  # float64, schema order
     rs: np.ndarray  # int64[R, N_ROBOT_COLS] robot state
-    heading: np.ndarray  # float64[R] rad
+    rf: np.ndarray  # float64[R, N_ROBOT_FCOLS] heading (rad), its cosine and sine
     rrng: np.ndarray  # uint64[R, 2] robot decision streams
-    grid: np.ndarray  # int32[H, W] tag index or -1
-    picked: np.ndarray  # uint8[n_tags]
+    grid: np.ndarray  # int32[H, W] index of the tag lying there, or -1
     ph: np.ndarray  # int64[cap, N_PH_COLS] pheromone list
     phw: np.ndarray  # float64[cap] pheromone weights
     plog: np.ndarray  # int64[cap, N_LOG_COLS] lay events
@@ -95,14 +94,18 @@ class World:
     seed_entropy: int
     seed_spawn_key: tuple
 
-    KERNEL_ARGS = ("settings", "params", "rs", "heading", "rrng", "grid", "picked", "ph", "phw",
-                   "plog", "counters", "deliv", "path", "seg_len", "dstate", "roundels",
-                   "reports", "bstart", "bitems", "scratch", "trace", "trace_drone", "wrng",
-                   "gains")
+    KERNEL_ARGS = ("settings", "params", "rs", "rf", "rrng", "grid", "ph", "phw", "plog",
+                   "counters", "deliv", "path", "seg_len", "dstate", "roundels", "reports",
+                   "bstart", "bitems", "scratch", "trace", "trace_drone", "wrng", "gains")
 
     def kernel_args(self) -> tuple:
         """The arguments of :func:`abm.kernels.foraging.run_foraging`, in order."""
         return tuple(getattr(self, a) for a in self.KERNEL_ARGS)
+
+    @property
+    def picked(self) -> np.ndarray:
+        """bool per tag: taken off the grid (carried or delivered)."""
+        return self.grid[self.layout.y, self.layout.x] < 0
 
     @property
     def cell_m(self) -> float:
@@ -243,12 +246,13 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     tt = s.ticks if trace else 0
     world = World(
         config=config, settings=s, params=config.parameters.copy(), rs=rs,
-        heading=np.zeros(nrob), rrng=streams_array([decision_stream(int(x)) for x in seeds]),
-        grid=layout.grid.copy(), picked=np.zeros(ntags, np.uint8),
+        rf=np.tile(np.array([0.0, 1.0, 0.0]), (nrob, 1)),
+        rrng=streams_array([decision_stream(int(x)) for x in seeds]),
+        grid=layout.grid.copy(),
         ph=np.zeros((cap, N_PH_COLS), np.int64), phw=np.zeros(cap),
         plog=np.zeros((cap, N_LOG_COLS), np.int64), counters=np.zeros(N_COUNTERS, np.int64),
         deliv=np.zeros((ntags, N_DELIVERY_COLS), np.int64),
-        path=path, seg_len=np.hypot(np.diff(path[:, 0]), np.diff(path[:, 1])), dstate=dstate,
+        path=path, seg_len=np.sqrt(np.diff(path[:, 0]) ** 2 + np.diff(path[:, 1]) ** 2), dstate=dstate,
         roundels=roundels, reports=np.zeros(len(piles), np.int64), bstart=bstart,
         bitems=bitems, scratch=np.zeros(max(len(piles), 1), np.int64),
         trace=np.zeros((tt, nrob, N_TRACE_COLS), np.int32),

@@ -43,6 +43,9 @@ from abm.kernels.state import (
     DR_SEG,
     DR_X,
     DR_Y,
+    F_COS,
+    F_HEADING,
+    F_SIN,
     L_SOURCE,
     L_TICK,
     L_X,
@@ -198,7 +201,7 @@ def decay_pheromones(s, params, ph, phw, counters, tick):
             dt = tick - ph[k, P_UPDATED]
             if dt > 0:
                 if s.controller == CTRL_IANT13:
-                    w = w * (1.0 - params[I13_DECAY]) ** dt
+                    w = w * (1.0 - params[I13_DECAY]) ** float(dt)
                 else:
                     w = w * math.exp(-params[C7_DECAY] * dt)
             if w < s.ph_threshold:
@@ -231,17 +234,25 @@ def select_pheromone(s, params, ph, phw, counters, tick, wrng):
 
 
 # -------------------------------------------------------------- robots ---
+@nb.njit(cache=True, inline="always")
+def set_heading(rf, r, h):
+    """Set robot r's heading (rad) and cache its cosine and sine."""
+    rf[r, F_HEADING] = h
+    rf[r, F_COS] = math.cos(h)
+    rf[r, F_SIN] = math.sin(h)
+
+
 @nb.njit(cache=True)
-def turn_cpfa(s, params, rs, heading, rrng, r):
+def turn_cpfa(s, params, rs, rf, rrng, r):
     """cpfa7 turn: new heading, post-incremented counter, one idle tick per 45 degrees."""
     d = turn_angle(s.controller, params, rrng, r, rs[r, R_INFORMED], rs[r, R_TSEARCH])
     rs[r, R_TSEARCH] += 1
-    heading[r] = wrap_angle(heading[r] + d)
+    set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
     rs[r, R_DELAY] += np.int64(math.floor(abs(d) / TURN_DELAY_STEP)) + 1
 
 
 @nb.njit(cache=True)
-def begin_search(s, params, rs, heading, rrng, r, informed, wrng):
+def begin_search(s, params, rs, rf, rrng, r, informed, wrng):
     """Start a correlated random walk at the robot's cell.
 
     The heading starts pointing away from the nest (a random one at the
@@ -253,56 +264,53 @@ def begin_search(s, params, rs, heading, rrng, r, informed, wrng):
     dx = rs[r, R_X] - s.nest_x
     dy = rs[r, R_Y] - s.nest_y
     if dx == 0 and dy == 0:
-        heading[r] = uniform(wrng, 0) * TWO_PI
+        set_heading(rf, r, uniform(wrng, 0) * TWO_PI)
     else:
-        heading[r] = wrap_angle(math.atan2(float(dy), float(dx)))
+        set_heading(rf, r, wrap_angle(math.atan2(float(dy), float(dx))))
     if s.controller != CTRL_IANT13:
-        turn_cpfa(s, params, rs, heading, rrng, r)
+        turn_cpfa(s, params, rs, rf, rrng, r)
 
 
 @nb.njit(cache=True)
-def search_move(s, rs, heading, r, wrng):
+def search_move(s, rs, rf, r, wrng):
     """One cell along the heading; off the arena, redraw the heading until on it."""
     x = rs[r, R_X]
     y = rs[r, R_Y]
-    h = heading[r]
-    nx = iround(x + math.cos(h))
-    ny = iround(y + math.sin(h))
+    nx = iround(x + rf[r, F_COS])
+    ny = iround(y + rf[r, F_SIN])
     while nx < 0 or ny < 0 or nx >= s.width or ny >= s.height:
-        h = uniform(wrng, 0) * TWO_PI
-        nx = iround(x + math.cos(h))
-        ny = iround(y + math.sin(h))
-    heading[r] = h
+        set_heading(rf, r, uniform(wrng, 0) * TWO_PI)
+        nx = iround(x + rf[r, F_COS])
+        ny = iround(y + rf[r, F_SIN])
     rs[r, R_X] = nx
     rs[r, R_Y] = ny
 
 
 @nb.njit(cache=True)
-def look_ahead(s, rs, heading, r, grid, picked, wrng):
+def look_ahead(s, rs, rf, r, grid, wrng):
     """Look at the next cell along the heading; pick up a tag seen there.
 
-    On a find: count the unpicked tags in the 3 x 3 block around it (each
-    seen with p_neighbour), remember the find's perturbed position and head
-    home. Returns True on a find.
+    On a find: take the tag off the grid, count the tags left in the 3 x 3
+    block around it (each seen with p_neighbour), remember the find's
+    perturbed position and head home. Returns True on a find.
     """
-    lx = iround(rs[r, R_X] + math.cos(heading[r]))
-    ly = iround(rs[r, R_Y] + math.sin(heading[r]))
+    lx = iround(rs[r, R_X] + rf[r, F_COS])
+    ly = iround(rs[r, R_Y] + rf[r, F_SIN])
     if lx < 0 or ly < 0 or lx >= s.width or ly >= s.height:
         return False
     t = grid[ly, lx]
-    if t < 0 or picked[t]:
+    if t < 0:
         return False
     if uniform(wrng, 0) >= s.p_tag:
         return False
-    picked[t] = 1
+    grid[ly, lx] = -1
     n = 0
     for dy in range(-1, 2):
         for dx in range(-1, 2):
             cx = lx + dx
             cy = ly + dy
             if 0 <= cx < s.width and 0 <= cy < s.height:
-                q = grid[cy, cx]
-                if q >= 0 and not picked[q]:
+                if grid[cy, cx] >= 0:
                     if uniform(wrng, 0) < s.p_neighbour:
                         n += 1
     rs[r, R_CARRY] = t
@@ -319,7 +327,7 @@ def look_ahead(s, rs, heading, r, grid, picked, wrng):
 
 
 @nb.njit(cache=True)
-def search_step(s, params, rs, heading, rrng, r, grid, picked, wrng):
+def search_step(s, params, rs, rf, rrng, r, grid, wrng):
     """One step of the correlated random walk, in the rule set's cadence.
 
     iant13: give up?, turn every ``turn_every`` steps (t pre-incremented on
@@ -338,15 +346,15 @@ def search_step(s, params, rs, heading, rrng, r, grid, picked, wrng):
             if inf != INFORMED_NONE:
                 rs[r, R_TSEARCH] += 1
             d = turn_angle(ctrl, params, rrng, r, inf, rs[r, R_TSEARCH])
-            heading[r] = wrap_angle(heading[r] + d)
+            set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
         rs[r, R_MOVES] += 1
-        search_move(s, rs, heading, r, wrng)
-        look_ahead(s, rs, heading, r, grid, picked, wrng)
+        search_move(s, rs, rf, r, wrng)
+        look_ahead(s, rs, rf, r, grid, wrng)
         rs[r, R_DELAY] = s.search_delay - 1
     else:
-        search_move(s, rs, heading, r, wrng)
-        turn_cpfa(s, params, rs, heading, rrng, r)
-        look_ahead(s, rs, heading, r, grid, picked, wrng)
+        search_move(s, rs, rf, r, wrng)
+        turn_cpfa(s, params, rs, rf, rrng, r)
+        look_ahead(s, rs, rf, r, grid, wrng)
 
 
 @nb.njit(cache=True)
@@ -488,7 +496,7 @@ def drone_look(s, dstate, roundels, reports, bstart, bitems, scratch,
 
 # ----------------------------------------------------------------- run ---
 @nb.njit(cache=True)
-def run_foraging(s, params, rs, heading, rrng, grid, picked, ph, phw, plog, counters, deliv,
+def run_foraging(s, params, rs, rf, rrng, grid, ph, phw, plog, counters, deliv,
                  path, seg_len, dstate, roundels, reports, bstart, bitems, scratch,
                  trace, trace_drone, wrng, gains):
     """Run ``s.ticks`` ticks of the world in place; return the tags delivered.
@@ -510,13 +518,13 @@ def run_foraging(s, params, rs, heading, rrng, grid, picked, ph, phw, plog, coun
             st = rs[r, R_STATE]
             if st == DEPARTING:
                 if travel_giveup(ctrl, params, rrng, r, rs[r, R_INFORMED]):
-                    begin_search(s, params, rs, heading, rrng, r, INFORMED_NONE, wrng)
+                    begin_search(s, params, rs, rf, rrng, r, INFORMED_NONE, wrng)
                     continue
                 goal_step(s, rs, r, wrng, gains)
                 if rs[r, R_X] == rs[r, R_TX] and rs[r, R_Y] == rs[r, R_TY]:
-                    begin_search(s, params, rs, heading, rrng, r, rs[r, R_INFORMED], wrng)
+                    begin_search(s, params, rs, rf, rrng, r, rs[r, R_INFORMED], wrng)
             elif st == SEARCHING:
-                search_step(s, params, rs, heading, rrng, r, grid, picked, wrng)
+                search_step(s, params, rs, rf, rrng, r, grid, wrng)
             else:
                 goal_step(s, rs, r, wrng, gains)
                 if rs[r, R_X] == s.nest_x and rs[r, R_Y] == s.nest_y:

@@ -34,6 +34,13 @@ R_FX = 11  # remembered (perturbed) site of the find
 R_FY = 12
 N_ROBOT_COLS = 13
 
+# Columns of the robot float state, float64[R, N_ROBOT_FCOLS]: the heading
+# and its cosine and sine, computed once whenever the heading changes.
+F_HEADING = 0  # rad
+F_COS = 1
+F_SIN = 2
+N_ROBOT_FCOLS = 3
+
 # Columns of the pheromone list, int64[cap, N_PH_COLS] (+ float64[cap] weights).
 P_X = 0
 P_Y = 1

@@ -1,0 +1,434 @@
+"""A slow, plain-Python reference of the foraging run (tests and benchmarks).
+
+The same rules as :mod:`abm.kernels.foraging`, written again from the facts
+(sections 1.3-1.6 and 2.3-2.5) with objects and lists and no arrays: no
+buckets for the drone (it tries every roundel), no packed state. It consumes
+the same random streams in the same order, so a run from the same world
+gives the same trajectories, deliveries and pheromone lists as the kernel.
+
+Decisions go through a per-robot *decider*: by default
+:class:`StreamDecider`, the robot's own PCG32 decision stream; the firmware
+tests plug in a decider that asks a simulated Arduino over serial.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from abm.params import RULE_SET_BY_ID, RuleSet
+from abm.rng import PCG32
+from abm.world import World
+
+NONE, PHEROMONE, MEMORY = 0, 1, 2
+DEPARTING, SEARCHING, RETURNING = 0, 1, 2
+TWO_PI = 2.0 * math.pi
+NEIGHBOURS = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
+
+
+def _round(v: float) -> int:
+    return math.floor(v + 0.5)
+
+
+def _wrap(h: float) -> float:
+    return h - TWO_PI * math.floor(h / TWO_PI)
+
+
+def _clip01(p: float) -> float:
+    return min(max(p, 0.0), 1.0)
+
+
+def _poisson_cdf(k: int, lam: float) -> float:
+    if k < 0:
+        return 0.0
+    term = total = 1.0
+    for i in range(1, k + 1):
+        term *= lam / i
+        total += term
+    return math.exp(-lam) * total
+
+
+class StreamDecider:
+    """A robot's decisions from its PCG32 stream (facts 1.1, 1.4, 2.1, 2.3)."""
+
+    def __init__(self, rule_set: RuleSet, params, stream: PCG32):
+        self.rs = rule_set
+        self.p = dict(zip(rule_set.names, (float(v) for v in params)))
+        self.rng = stream
+        self.iant = rule_set.name == "iant13"
+
+    def travel_giveup(self, informed: int) -> bool:
+        if self.iant:
+            if informed == MEMORY:
+                return False
+            rate = self.p["walkDropRate"] if informed == NONE else self.p["trailDropRate"]
+            return self.rng.uniform() < rate
+        if informed != NONE:
+            return False
+        return self.rng.uniform() < self.p["travelGiveUpProbability"]
+
+    def search_giveup(self) -> bool:
+        key = "searchGiveupRate" if self.iant else "searchGiveUpProbability"
+        return self.rng.uniform() < self.p[key]
+
+    def turn_angle(self, informed: int, t: int) -> float:
+        p = self.p
+        if self.iant:
+            sd = p["dirDevConst"]
+            if informed != NONE:
+                sd = p["dirDevCoeff"] / (t ** p["dirTimePow"]) + p["dirDevConst"]
+            return sd * self.rng.normal()
+        omega = p["uninformedSearchCorrelation"]
+        sd = omega
+        if informed != NONE:
+            sd = omega + (4.0 * math.pi - omega) * math.exp(
+                -p["informedSearchCorrelationDecayRate"] * t)
+        return min(max(sd * self.rng.normal(), -math.pi), math.pi)
+
+    def _linear(self, n, t, c):
+        return _clip01(n / self.p[t] + self.p[c])
+
+    def lay_pheromone(self, n: int) -> bool:
+        u = self.rng.uniform()
+        if self.iant:
+            return u < self._linear(n, "densityThreshold", "densityConstant")
+        return u < _poisson_cdf(n + 1, self.p["pheromoneLayingRate"])
+
+    def site_fidelity(self, n: int) -> bool:
+        u = self.rng.uniform()
+        if self.iant:
+            return u < self._linear(n, "densityPatchThreshold", "densityPatchConstant")
+        return u < _poisson_cdf(n + 1, self.p["siteFidelityRate"])
+
+    def follow_pheromone(self, n: int) -> bool:
+        u = self.rng.uniform()
+        if self.iant:
+            return u > self._linear(n, "densityInfluenceThreshold", "densityInfluenceConstant")
+        return u >= _poisson_cdf(n + 1, self.p["siteFidelityRate"])
+
+
+@dataclass
+class Robot:
+    x: int
+    y: int
+    target: tuple[int, int]
+    state: int = DEPARTING
+    informed: int = NONE
+    t_search: int = 0
+    moves: int = 0
+    delay: int = 0
+    heading: float = 0.0
+    carrying: int | None = None
+    neighbours: int = -1
+    site: tuple[int, int] = (0, 0)
+
+
+@dataclass
+class Pheromone:
+    x: int
+    y: int
+    weight: float
+    updated: int
+    decays: bool
+
+
+@dataclass
+class ReferenceResult:
+    """What the reference run recorded (the kernel records the same)."""
+
+    deliveries: list[tuple[int, int, int]] = field(default_factory=list)  # tick, robot, tag
+    trace: list[list[tuple[int, int, int]]] = field(default_factory=list)  # per tick: x, y, state
+    drone_trace: list[tuple[float, float]] = field(default_factory=list)
+    pheromones: list[Pheromone] = field(default_factory=list)  # the list at the end
+    lay_log: list[tuple[int, int, int, int]] = field(default_factory=list)  # tick, x, y, source
+    turns: list[tuple[int, int, int, float]] = field(default_factory=list)  # robot, informed, t, angle
+
+
+class ReferenceRun:
+    """One run of the rules, object by object."""
+
+    def __init__(self, world: World, deciders=None):
+        s = world.settings
+        self.s = s
+        self.rule = RULE_SET_BY_ID[s.controller]
+        self.iant = self.rule.name == "iant13"
+        self.params = dict(zip(self.rule.names, (float(v) for v in world.params)))
+        self.world_rng = PCG32(int(world.wrng[0, 0]), int(world.wrng[0, 1]))
+        n = world.rs.shape[0]
+        if deciders is None:
+            deciders = [StreamDecider(self.rule, world.params,
+                                      PCG32(int(world.rrng[i, 0]), int(world.rrng[i, 1])))
+                        for i in range(n)]
+        self.deciders = list(deciders)
+        # initial state as build_world left it: at the nest, heading for an edge
+        self.robots = [Robot(x=int(world.rs[i, 0]), y=int(world.rs[i, 1]),
+                             target=(int(world.rs[i, 2]), int(world.rs[i, 3]))) for i in range(n)]
+        self.tag_at = {(int(x), int(y)): i for i, (x, y) in
+                       enumerate(zip(world.layout.x, world.layout.y))}
+        self.picked = set()
+        self.pheromones: list[Pheromone] = []
+        self.roundels = [(float(x), float(y)) for x, y in world.roundels]
+        self.reports = [0] * len(self.roundels)
+        self.path = [(float(x), float(y)) for x, y in world.path]
+        self.seg, self.offset = 0, 0.0
+        self.drone = self.path[0]
+        self.out = ReferenceResult()
+
+    # ------------------------------------------------------------ helpers --
+    def inside(self, x, y):
+        return 0 <= x < self.s.width and 0 <= y < self.s.height
+
+    def step_toward(self, r: Robot):
+        tx, ty = r.target
+        if (r.x, r.y) == (tx, ty):
+            return
+        if abs(tx - r.x) <= 1 and abs(ty - r.y) <= 1:
+            r.x, r.y = tx, ty
+            return
+        here = math.sqrt(float((tx - r.x) ** 2 + (ty - r.y) ** 2))
+        options = []
+        for dx, dy in NEIGHBOURS:
+            nx, ny = r.x + dx, r.y + dy
+            gain = 0.0
+            if self.inside(nx, ny):
+                gain = max(here - math.sqrt(float((tx - nx) ** 2 + (ty - ny) ** 2)), 0.0)
+            options.append((gain, nx, ny))
+        total = 0.0
+        for g, _, _ in options:
+            total += g
+        u = self.world_rng.uniform() * total
+        acc = 0.0
+        chosen = None
+        for g, nx, ny in options:
+            if g > 0.0:
+                chosen = (nx, ny)
+                acc += g
+                if u < acc:
+                    break
+        r.x, r.y = chosen
+
+    def random_edge(self):
+        side = self.world_rng.randint(4)
+        w, h = self.s.width, self.s.height
+        if side == 0:
+            return self.world_rng.randint(w), 0
+        if side == 1:
+            return self.world_rng.randint(w), h - 1
+        if side == 2:
+            return 0, self.world_rng.randint(h)
+        return w - 1, self.world_rng.randint(h)
+
+    def noisy(self, x, y, ax, bx, ay, by):
+        d = math.sqrt(float((x - self.s.nest_x) ** 2 + (y - self.s.nest_y) ** 2))
+        sx, sy = max(ax * d + bx, 0.0), max(ay * d + by, 0.0)
+        px, py = float(x), float(y)
+        if sx > 0.0:
+            px = min(max(px + sx * self.world_rng.normal(), 0.0), self.s.width - 1.0)
+        if sy > 0.0:
+            py = min(max(py + sy * self.world_rng.normal(), 0.0), self.s.height - 1.0)
+        return _round(px), _round(py)
+
+    def lay(self, x, y, weight, decays, tick, source):
+        self.pheromones.append(Pheromone(x, y, weight, tick, decays))
+        self.out.lay_log.append((tick, x, y, source))
+
+    def pick_pheromone(self, tick):
+        rate = self.params["decayRate" if self.iant else "pheromoneDecayRate"]
+        alive = []
+        for p in self.pheromones:
+            w = p.weight
+            if p.decays:
+                dt = tick - p.updated
+                if dt > 0:
+                    w = w * (1.0 - rate) ** float(dt) if self.iant else w * math.exp(-rate * dt)
+                if w < self.s.ph_threshold:
+                    continue
+            alive.append(Pheromone(p.x, p.y, w, tick, p.decays))
+        self.pheromones = alive
+        if not alive:
+            return None
+        total = 0.0
+        for p in alive:
+            total += p.weight
+        u = self.world_rng.uniform() * total
+        acc = 0.0
+        for p in alive:
+            acc += p.weight
+            if u < acc:
+                return p
+        return alive[-1]
+
+    # ------------------------------------------------------------- robots --
+    def cpfa_turn(self, i, r: Robot):
+        d = self.deciders[i].turn_angle(r.informed, r.t_search)
+        self.out.turns.append((i, r.informed, r.t_search, d))
+        r.t_search += 1
+        r.heading = _wrap(r.heading + d)
+        r.delay += math.floor(abs(d) / (math.pi / 4.0 + 0.001)) + 1
+
+    def start_walk(self, i, r: Robot, informed):
+        r.state, r.informed, r.moves = SEARCHING, informed, 0
+        if (r.x, r.y) == (self.s.nest_x, self.s.nest_y):
+            r.heading = self.world_rng.uniform() * TWO_PI
+        else:
+            r.heading = _wrap(math.atan2(float(r.y - self.s.nest_y), float(r.x - self.s.nest_x)))
+        if not self.iant:
+            self.cpfa_turn(i, r)
+
+    def walk_one_cell(self, r: Robot):
+        h = r.heading
+        nx, ny = _round(r.x + math.cos(h)), _round(r.y + math.sin(h))
+        while not self.inside(nx, ny):
+            h = self.world_rng.uniform() * TWO_PI
+            nx, ny = _round(r.x + math.cos(h)), _round(r.y + math.sin(h))
+        r.heading, r.x, r.y = h, nx, ny
+
+    def look(self, r: Robot):
+        lx, ly = _round(r.x + math.cos(r.heading)), _round(r.y + math.sin(r.heading))
+        tag = self.tag_at.get((lx, ly))
+        if tag is None or tag in self.picked:
+            return
+        if self.world_rng.uniform() >= self.s.p_tag:
+            return
+        self.picked.add(tag)
+        count = 0
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                other = self.tag_at.get((lx + dx, ly + dy))
+                if other is not None and other not in self.picked:
+                    if self.world_rng.uniform() < self.s.p_neighbour:
+                        count += 1
+        s = self.s
+        r.carrying, r.neighbours = tag, count
+        r.site = self.noisy(lx, ly, s.loc_ax, s.loc_bx, s.loc_ay, s.loc_by)
+        r.state, r.target = RETURNING, (s.nest_x, s.nest_y)
+        if not self.iant:
+            r.delay += s.scan_ticks
+
+    def search(self, i, r: Robot):
+        if self.deciders[i].search_giveup():
+            r.state, r.target = RETURNING, (self.s.nest_x, self.s.nest_y)
+            return
+        if self.iant:
+            if r.moves % self.s.turn_every == 0:
+                if r.informed != NONE:
+                    r.t_search += 1
+                d = self.deciders[i].turn_angle(r.informed, r.t_search)
+                self.out.turns.append((i, r.informed, r.t_search, d))
+                r.heading = _wrap(r.heading + d)
+            r.moves += 1
+            self.walk_one_cell(r)
+            self.look(r)
+            r.delay = self.s.search_delay - 1
+        else:
+            self.walk_one_cell(r)
+            self.cpfa_turn(i, r)
+            self.look(r)
+
+    def send(self, r: Robot, x, y, informed):
+        s = self.s
+        r.target = self.noisy(x, y, s.trv_ax, s.trv_bx, s.trv_ay, s.trv_by)
+        r.informed = informed
+
+    def home(self, i, r: Robot, tick):
+        dec = self.deciders[i]
+        found = r.carrying is not None
+        n = r.neighbours
+        if found:
+            self.out.deliveries.append((tick, i, r.carrying))
+        go = None
+        if self.iant:
+            if found:
+                if dec.lay_pheromone(n):
+                    self.lay(r.site[0], r.site[1], 1.0, True, tick, 0)
+                p = self.pick_pheromone(tick)
+                if p is not None and dec.follow_pheromone(n):
+                    go = "pheromone"
+                elif dec.site_fidelity(n):
+                    go = "site"
+            else:
+                p = self.pick_pheromone(tick)
+                if p is not None:
+                    go = "pheromone"
+        else:
+            if found and dec.lay_pheromone(n):
+                self.lay(r.site[0], r.site[1], 1.0, True, tick, 0)
+            flag = dec.site_fidelity(n)
+            p = self.pick_pheromone(tick)
+            if found and flag:
+                go = "site"
+            elif p is not None and not flag:
+                go = "pheromone"
+        if go == "pheromone":
+            self.send(r, p.x, p.y, PHEROMONE)
+        elif go == "site":
+            self.send(r, r.site[0], r.site[1], MEMORY)
+        else:
+            r.target, r.informed = self.random_edge(), NONE
+        r.carrying, r.neighbours, r.t_search, r.state = None, -1, 0, DEPARTING
+
+    def act(self, i, r: Robot, tick):
+        if r.delay > 0:
+            r.delay -= 1
+            return
+        if r.state == DEPARTING:
+            if self.deciders[i].travel_giveup(r.informed):
+                self.start_walk(i, r, NONE)
+                return
+            self.step_toward(r)
+            if (r.x, r.y) == r.target:
+                self.start_walk(i, r, r.informed)
+        elif r.state == SEARCHING:
+            self.search(i, r)
+        else:
+            self.step_toward(r)
+            if (r.x, r.y) == (self.s.nest_x, self.s.nest_y):
+                self.home(i, r, tick)
+
+    # -------------------------------------------------------------- drone --
+    def fly(self, tick):
+        s = self.s
+        off = self.offset + s.drone_speed
+        seg = self.seg
+        while True:
+            (ax, ay), (bx, by) = self.path[seg], self.path[seg + 1]
+            length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
+            if off <= length:
+                break
+            off -= length
+            seg = (seg + 1) % (len(self.path) - 1)
+        self.seg, self.offset = seg, off
+        frac = off / length
+        self.drone = (ax + frac * (bx - ax), ay + frac * (by - ay))
+        px, py = self.drone
+        for k, (rx, ry) in enumerate(self.roundels):
+            if self.reports[k] >= s.max_reports:
+                continue
+            r2 = (rx - px) * (rx - px) + (ry - py) * (ry - py)
+            if r2 > s.view_radius * s.view_radius:
+                continue
+            if self.world_rng.uniform() < math.exp(-r2 / (2.0 * s.phi * s.phi)):
+                qx, qy = px, py
+                if s.drone_sigma > 0.0:
+                    qx += s.drone_sigma * self.world_rng.normal()
+                    qy += s.drone_sigma * self.world_rng.normal()
+                wx = min(max(_round(qx), 0), s.width - 1)
+                wy = min(max(_round(qy), 0), s.height - 1)
+                self.lay(wx, wy, s.waypoint_weight, False, tick, 1)
+                self.reports[k] += 1
+
+    def run(self) -> ReferenceResult:
+        for tick in range(self.s.ticks):
+            if self.s.drone_on:
+                self.fly(tick)
+            for i, r in enumerate(self.robots):
+                self.act(i, r, tick)
+            self.out.trace.append([(r.x, r.y, r.state) for r in self.robots])
+            self.out.drone_trace.append(self.drone)
+        self.out.pheromones = list(self.pheromones)
+        return self.out
+
+
+def run_reference(world: World, deciders=None) -> ReferenceResult:
+    """Run the reference rules on a freshly built ``world`` (not yet run)."""
+    return ReferenceRun(world, deciders).run()

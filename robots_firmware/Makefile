@@ -1,0 +1,164 @@
+# Build the heteroswarm iAnt firmware with Debian's AVR toolchain (plain
+# avr-gcc, robots facts section 8 recipe C), the simavr pty harness, and a
+# size report.
+#
+#   make -C robots_firmware            headers, firmware for every board, harness, sizes
+#   make -C robots_firmware deps       apt-get install the toolchain if anything is missing
+#   make -C robots_firmware PARAMS=runs/x   compile a run's parameters in as the defaults
+#   make -C robots_firmware flash-uno PORT=/dev/ttyACM0   upload with avrdude
+#
+# Boards: uno (ATmega328P, link = hardware Serial, as tested in simavr),
+# mega (ATmega2560, hardware Serial) and uno-robot (ATmega328P, link =
+# SoftwareSerial on D4/D5 as wired on the iAnt).
+
+PYTHON ?= python3
+PARAMS ?=
+RULE_SET ?= iant13
+REPO := $(abspath $(CURDIR)/..)
+BUILD ?= $(CURDIR)/build
+GEN := $(BUILD)/gen
+
+ARDUINO_AVR ?= /usr/share/arduino/hardware/arduino/avr
+CORE := $(ARDUINO_AVR)/cores/arduino
+ARDLIBS := $(ARDUINO_AVR)/libraries
+LIBSRC := $(CURDIR)/firmware/HeteroswarmIAnt/src
+SKETCH := $(CURDIR)/firmware/iant_heteroswarm/iant_heteroswarm.ino
+HARNESS_SRC := $(CURDIR)/simavr_harness/hs_simavr_pty.c
+HARNESS := $(BUILD)/simavr/hs_simavr_pty
+
+CC := avr-gcc
+CXX := avr-g++
+AR := avr-gcc-ar
+OBJCOPY := avr-objcopy
+HOSTCC ?= cc
+
+APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 libelf-dev gcc make
+AVRDUDE ?= avrdude
+PORT ?= /dev/ttyACM0
+
+BOARDS := uno mega uno-robot
+uno_MCU := atmega328p
+uno_VARIANT := standard
+uno_DEFS := -DARDUINO_AVR_UNO
+mega_MCU := atmega2560
+mega_VARIANT := mega
+mega_DEFS := -DARDUINO_AVR_MEGA2560
+uno-robot_MCU := atmega328p
+uno-robot_VARIANT := standard
+uno-robot_DEFS := -DARDUINO_AVR_UNO -DHS_LINK_SOFTSERIAL
+uno-robot_EXTRA := $(ARDLIBS)/SoftwareSerial/src/SoftwareSerial.cpp
+
+CORE_C := $(wildcard $(CORE)/*.c)
+CORE_CXX := $(wildcard $(CORE)/*.cpp)
+CORE_S := $(wildcard $(CORE)/*.S)
+WIRE_SRC := $(ARDLIBS)/Wire/src/Wire.cpp $(ARDLIBS)/Wire/src/utility/twi.c
+LIB_C := $(wildcard $(LIBSRC)/*.c)
+LIB_CXX := $(wildcard $(LIBSRC)/*.cpp)
+
+# -DDECIMAL_DIG=9: Debian's core 1.8.7 WString.cpp needs it with gcc-avr 5.4 (facts section 8).
+COMMON := -DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
+	-Os -g -Wall -ffunction-sections -fdata-sections -flto -MMD -MP
+CSTD := -std=gnu11
+CXXSTD := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive
+
+.PHONY: all firmware headers harness sizes deps check-tools clean flash-uno flash-mega flash-uno-robot
+.DEFAULT_GOAL := all
+
+all: firmware harness sizes
+
+firmware: $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
+
+# Install the toolchain when something is missing (Debian/Ubuntu, needs root or sudo).
+deps:
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -z "$$missing" ]; then echo "AVR toolchain and simavr: all installed"; exit 0; fi; \
+	if ! command -v apt-get >/dev/null 2>&1; then \
+	  echo "error: missing$$missing and no apt-get here; install them by hand" >&2; exit 1; fi; \
+	SUDO=""; if [ "$$(id -u)" != 0 ]; then SUDO=sudo; fi; \
+	echo "installing:$$missing"; \
+	$$SUDO apt-get update && $$SUDO env DEBIAN_FRONTEND=noninteractive \
+	  apt-get install -y --no-install-recommends $$missing
+
+# A quick check before building: say what is missing instead of a cryptic failure.
+check-tools:
+	@for t in $(CC) $(CXX) $(OBJCOPY) $(HOSTCC); do command -v $$t >/dev/null 2>&1 || \
+	  { echo "error: $$t not found; run 'make -C robots_firmware deps'" >&2; exit 1; }; done; \
+	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }; \
+	test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
+
+# The generator rewrites a header only when its text changes, so this runs
+# every time without forcing rebuilds.
+headers: check-tools
+	@mkdir -p $(GEN)
+	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.headers $(GEN) \
+	  --rule-set $(RULE_SET) $(if $(PARAMS),--params $(abspath $(PARAMS)))
+
+$(GEN)/hs_generated_schema.h $(GEN)/hs_generated_params.h: headers
+
+define BOARD_RULES
+$(1)_OUT := $(BUILD)/$(1)
+$(1)_FLAGS := -mmcu=$($(1)_MCU) $($(1)_DEFS) $(COMMON) -I$(CORE) -I$(ARDUINO_AVR)/variants/$($(1)_VARIANT) \
+	-I$(GEN) -I$(LIBSRC) -I$(ARDLIBS)/Wire/src -I$(ARDLIBS)/SoftwareSerial/src
+$(1)_CORE_OBJ := $$(patsubst $(CORE)/%,$(BUILD)/$(1)/core/%.o,$(CORE_C) $(CORE_CXX) $(CORE_S))
+$(1)_LIB_OBJ := $$(patsubst $(LIBSRC)/%,$(BUILD)/$(1)/lib/%.o,$(LIB_C) $(LIB_CXX)) \
+	$$(patsubst $(ARDLIBS)/%,$(BUILD)/$(1)/ard/%.o,$(WIRE_SRC) $($(1)_EXTRA)) \
+	$(BUILD)/$(1)/sketch.o
+
+$(BUILD)/$(1)/core/%.c.o: $(CORE)/%.c | headers
+	@mkdir -p $$(@D)
+	$(CC) $$($(1)_FLAGS) $(CSTD) -c $$< -o $$@
+$(BUILD)/$(1)/core/%.cpp.o: $(CORE)/%.cpp | headers
+	@mkdir -p $$(@D)
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -c $$< -o $$@
+$(BUILD)/$(1)/core/%.S.o: $(CORE)/%.S | headers
+	@mkdir -p $$(@D)
+	$(CC) $$($(1)_FLAGS) -x assembler-with-cpp -c $$< -o $$@
+$(BUILD)/$(1)/ard/%.c.o: $(ARDLIBS)/%.c | headers
+	@mkdir -p $$(@D)
+	$(CC) $$($(1)_FLAGS) $(CSTD) -c $$< -o $$@
+$(BUILD)/$(1)/ard/%.cpp.o: $(ARDLIBS)/%.cpp | headers
+	@mkdir -p $$(@D)
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -c $$< -o $$@
+$(BUILD)/$(1)/lib/%.c.o: $(LIBSRC)/%.c | headers
+	@mkdir -p $$(@D)
+	$(CC) $$($(1)_FLAGS) $(CSTD) -Wextra -Werror -c $$< -o $$@
+$(BUILD)/$(1)/lib/%.cpp.o: $(LIBSRC)/%.cpp | headers
+	@mkdir -p $$(@D)
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -Wextra -Werror -c $$< -o $$@
+$(BUILD)/$(1)/sketch.o: $(SKETCH) | headers
+	@mkdir -p $$(@D)
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -Wextra -Werror -x c++ -include Arduino.h -c $$< -o $$@
+
+$(BUILD)/$(1)/libcore.a: $$($(1)_CORE_OBJ)
+	rm -f $$@
+	$(AR) rcs $$@ $$^
+$(BUILD)/$(1)/firmware.elf: $$($(1)_LIB_OBJ) $(BUILD)/$(1)/libcore.a
+	$(CC) -mmcu=$($(1)_MCU) -Os -flto -fuse-linker-plugin -Wl,--gc-sections -o $$@ $$($(1)_LIB_OBJ) $(BUILD)/$(1)/libcore.a -lm
+$(BUILD)/$(1)/firmware.hex: $(BUILD)/$(1)/firmware.elf
+	$(OBJCOPY) -O ihex -R .eeprom $$< $$@
+
+-include $$(wildcard $(BUILD)/$(1)/*/*.d $(BUILD)/$(1)/*/*/*.d $(BUILD)/$(1)/*/*/*/*.d $(BUILD)/$(1)/*.d)
+endef
+$(foreach b,$(BOARDS),$(eval $(call BOARD_RULES,$(b))))
+
+# The simavr harness is GPL-3.0-or-later (it links libsimavr): a test tool only.
+harness: $(HARNESS)
+$(HARNESS): $(HARNESS_SRC) | check-tools
+	@mkdir -p $(@D)
+	$(HOSTCC) -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lelf -lpthread -lutil
+
+sizes: firmware
+	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.sizes \
+	  --boards-txt $(ARDUINO_AVR)/boards.txt --out $(BUILD)/sizes.json \
+	  $(foreach b,$(BOARDS),$(b)=$(BUILD)/$(b)/firmware.elf)
+
+# Upload to a real board (Arduino bootloaders: arduino/115200 on the Uno, wiring on the Mega).
+flash-uno: $(BUILD)/uno/firmware.hex
+	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$<:i
+flash-uno-robot: $(BUILD)/uno-robot/firmware.hex
+	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$<:i
+flash-mega: $(BUILD)/mega/firmware.hex
+	$(AVRDUDE) -p atmega2560 -c wiring -P $(PORT) -b 115200 -D -U flash:w:$<:i
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,53 @@
+/* hs_rng: PCG32 and its uniform and normal draws (see hs_rng.h).
+ * SPDX-License-Identifier: MIT
+ */
+#include "hs_rng.h"
+
+#include <math.h>
+
+#include "hs_generated_schema.h"
+
+#define PCG_MULT 6364136223846793005ULL
+
+uint32_t hs_pcg32_next(hs_pcg32_t *r) {
+  uint64_t old = r->state;
+  r->state = old * PCG_MULT + r->inc;
+  uint32_t xs = (uint32_t)(((old >> 18) ^ old) >> 27);
+  uint8_t rot = (uint8_t)(old >> 59);
+  return (xs >> rot) | (xs << ((32 - rot) & 31));
+}
+
+void hs_pcg32_seed(hs_pcg32_t *r, uint64_t initstate, uint64_t initseq) {
+  r->state = 0;
+  r->inc = (initseq << 1) | 1u;
+  hs_pcg32_next(r);
+  r->state += initstate;
+  hs_pcg32_next(r);
+}
+
+void hs_decision_seed(hs_pcg32_t *r, uint32_t seed32) {
+  hs_pcg32_seed(r, seed32, HS_DECISION_STREAM);
+}
+
+float hs_uniform(hs_pcg32_t *r) {
+  /* a 24-bit integer times a power of two: exact in float32 */
+  return (float)(hs_pcg32_next(r) >> 8) * 5.9604644775390625e-8f;
+}
+
+float hs_normal(hs_pcg32_t *r) {
+  float u1 = 1.0f - hs_uniform(r); /* in (0, 1], exact */
+  uint32_t k = hs_pcg32_next(r) >> 8;
+  uint8_t q = (uint8_t)(k >> 22);
+  /* a in [0, pi/2): float32 cos and sin are accurate to ~1e-7 there */
+  float a = (float)(k & 0x3FFFFFUL) * 2.384185791015625e-7f * 1.57079632679489662f;
+  float c;
+  if (q == 0)
+    c = cosf(a);
+  else if (q == 1)
+    c = -sinf(a);
+  else if (q == 2)
+    c = -cosf(a);
+  else
+    c = sinf(a);
+  return sqrtf(-2.0f * logf(u1)) * c;
+}
