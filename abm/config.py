@@ -125,8 +125,11 @@ FIELDS: tuple[Field, ...] = (
           "iant13: ticks per search step (the original SEARCH_DELAY)", 1, 10000),
     Field("search.turn_every", "int", 3, "steps",
           "iant13: search steps per turn of the correlated random walk", 1, 10000),
-    Field("search.neighbour_scan_s", "float", 4.5, "s",
-          "cpfa7: pause after finding a tag, scanning for neighbours", 0.0, 3600.0),
+    Field("robots.nest_time_s", "float", 0.0, "s",
+          "pause at the nest after each trip (drop the tag, localise, talk to the server)",
+          0.0, 3600.0),
+    Field("search.neighbour_scan_s", "float", 0.0, "s",
+          "pause after finding a tag, scanning for its neighbours", 0.0, 3600.0),
     Field("tags.layout", "str", "clusters", "",
           "power_law / clustered / random (iAnt-Sim pile rules) or clusters (explicit sizes)",
           choices=("power_law", "clustered", "random", "clusters")),
@@ -213,6 +216,8 @@ class Config:
     def with_overrides(self, overrides: Mapping[str, Any]) -> "Config":
         """A new validated config with dotted-key overrides applied."""
         raw = self.to_dict()
+        if overrides.get("controller", self.values["controller"]) != self.values["controller"]:
+            del raw["parameters"]  # the old rule set's values mean nothing to the new one
         for key, val in overrides.items():
             _apply_override(raw, key, val)
         return resolve(raw, source=self.source)

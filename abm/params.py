@@ -107,7 +107,7 @@ class RuleSet:
         for key, val in (values or {}).items():
             if key not in self.names:
                 raise ConfigError(
-                    f"unknown parameter {where}{key!r} for controller {self.name!r}; "
+                    f"unknown parameter {where}{key} for controller {self.name}; "
                     f"known: {', '.join(self.names)}"
                 )
             i = self.index(key)

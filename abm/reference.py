@@ -302,8 +302,7 @@ class ReferenceRun:
         r.carrying, r.neighbours = tag, count
         r.site = self.noisy(lx, ly, s.loc_ax, s.loc_bx, s.loc_ay, s.loc_by)
         r.state, r.target = RETURNING, (s.nest_x, s.nest_y)
-        if not self.iant:
-            r.delay += s.scan_ticks
+        r.delay += s.scan_ticks
 
     def search(self, i, r: Robot):
         if self.deciders[i].search_giveup():
@@ -366,6 +365,7 @@ class ReferenceRun:
         else:
             r.target, r.informed = self.random_edge(), NONE
         r.carrying, r.neighbours, r.t_search, r.state = None, -1, 0, DEPARTING
+        r.delay += self.s.nest_ticks
 
     def act(self, i, r: Robot, tick):
         if r.delay > 0:

@@ -145,6 +145,7 @@ def make_settings(config: Config, trace: bool = False) -> Settings:
         ticks=tick_count(c), controller=c.rule_set.id,
         search_delay=int(c["search.delay_ticks"]), turn_every=int(c["search.turn_every"]),
         scan_ticks=round(c["search.neighbour_scan_s"] / c["tick_s"]),
+        nest_ticks=round(c["robots.nest_time_s"] / c["tick_s"]),
         p_tag=float(p_tag), p_neighbour=float(p_nb),
         loc_ax=lax, loc_bx=lbx / cell, loc_ay=lay, loc_by=lby / cell,
         trv_ax=tax, trv_bx=tbx / cell, trv_ay=tay, trv_by=tby / cell,

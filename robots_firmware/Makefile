@@ -32,7 +32,7 @@ AR := avr-gcc-ar
 OBJCOPY := avr-objcopy
 HOSTCC ?= cc
 
-APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 libelf-dev gcc make
+APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 gcc make
 AVRDUDE ?= avrdude
 PORT ?= /dev/ttyACM0
 
@@ -61,12 +61,21 @@ COMMON := -DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
 CSTD := -std=gnu11
 CXXSTD := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive
 
-.PHONY: all firmware headers harness sizes deps check-tools clean flash-uno flash-mega flash-uno-robot
+.PHONY: all firmware headers harness sizes deps check-tools clean flash-uno flash-mega flash-uno-robot \
+	_firmware _sizes
 .DEFAULT_GOAL := all
 
-all: firmware harness sizes
+HEX_FILES := $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
 
-firmware: $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
+# Headers first, in their own make run, so that the compile step sees their
+# final timestamps.
+all: headers
+	@$(MAKE) --no-print-directory _firmware harness _sizes
+firmware: headers
+	@$(MAKE) --no-print-directory _firmware
+sizes: headers
+	@$(MAKE) --no-print-directory _sizes
+_firmware: $(HEX_FILES)
 
 # Install the toolchain when something is missing (Debian/Ubuntu, needs root or sudo).
 deps:
@@ -83,8 +92,7 @@ deps:
 check-tools:
 	@for t in $(CC) $(CXX) $(OBJCOPY) $(HOSTCC); do command -v $$t >/dev/null 2>&1 || \
 	  { echo "error: $$t not found; run 'make -C robots_firmware deps'" >&2; exit 1; }; done; \
-	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }; \
-	test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
+	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }
 
 # The generator rewrites a header only when its text changes, so this runs
 # every time without forcing rebuilds.
@@ -92,8 +100,6 @@ headers: check-tools
 	@mkdir -p $(GEN)
 	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.headers $(GEN) \
 	  --rule-set $(RULE_SET) $(if $(PARAMS),--params $(abspath $(PARAMS)))
-
-$(GEN)/hs_generated_schema.h $(GEN)/hs_generated_params.h: headers
 
 define BOARD_RULES
 $(1)_OUT := $(BUILD)/$(1)
@@ -104,28 +110,28 @@ $(1)_LIB_OBJ := $$(patsubst $(LIBSRC)/%,$(BUILD)/$(1)/lib/%.o,$(LIB_C) $(LIB_CXX
 	$$(patsubst $(ARDLIBS)/%,$(BUILD)/$(1)/ard/%.o,$(WIRE_SRC) $($(1)_EXTRA)) \
 	$(BUILD)/$(1)/sketch.o
 
-$(BUILD)/$(1)/core/%.c.o: $(CORE)/%.c | headers
+$(BUILD)/$(1)/core/%.c.o: $(CORE)/%.c
 	@mkdir -p $$(@D)
-	$(CC) $$($(1)_FLAGS) $(CSTD) -c $$< -o $$@
-$(BUILD)/$(1)/core/%.cpp.o: $(CORE)/%.cpp | headers
+	$(CC) $$($(1)_FLAGS) $(CSTD) -w -c $$< -o $$@
+$(BUILD)/$(1)/core/%.cpp.o: $(CORE)/%.cpp
 	@mkdir -p $$(@D)
-	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -c $$< -o $$@
-$(BUILD)/$(1)/core/%.S.o: $(CORE)/%.S | headers
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -w -c $$< -o $$@
+$(BUILD)/$(1)/core/%.S.o: $(CORE)/%.S
 	@mkdir -p $$(@D)
 	$(CC) $$($(1)_FLAGS) -x assembler-with-cpp -c $$< -o $$@
-$(BUILD)/$(1)/ard/%.c.o: $(ARDLIBS)/%.c | headers
+$(BUILD)/$(1)/ard/%.c.o: $(ARDLIBS)/%.c
 	@mkdir -p $$(@D)
-	$(CC) $$($(1)_FLAGS) $(CSTD) -c $$< -o $$@
-$(BUILD)/$(1)/ard/%.cpp.o: $(ARDLIBS)/%.cpp | headers
+	$(CC) $$($(1)_FLAGS) $(CSTD) -w -c $$< -o $$@
+$(BUILD)/$(1)/ard/%.cpp.o: $(ARDLIBS)/%.cpp
 	@mkdir -p $$(@D)
-	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -c $$< -o $$@
-$(BUILD)/$(1)/lib/%.c.o: $(LIBSRC)/%.c | headers
+	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -w -c $$< -o $$@
+$(BUILD)/$(1)/lib/%.c.o: $(LIBSRC)/%.c
 	@mkdir -p $$(@D)
 	$(CC) $$($(1)_FLAGS) $(CSTD) -Wextra -Werror -c $$< -o $$@
-$(BUILD)/$(1)/lib/%.cpp.o: $(LIBSRC)/%.cpp | headers
+$(BUILD)/$(1)/lib/%.cpp.o: $(LIBSRC)/%.cpp
 	@mkdir -p $$(@D)
 	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -Wextra -Werror -c $$< -o $$@
-$(BUILD)/$(1)/sketch.o: $(SKETCH) | headers
+$(BUILD)/$(1)/sketch.o: $(SKETCH)
 	@mkdir -p $$(@D)
 	$(CXX) $$($(1)_FLAGS) $(CXXSTD) -Wextra -Werror -x c++ -include Arduino.h -c $$< -o $$@
 
@@ -143,22 +149,23 @@ $(foreach b,$(BOARDS),$(eval $(call BOARD_RULES,$(b))))
 
 # The simavr harness is GPL-3.0-or-later (it links libsimavr): a test tool only.
 harness: $(HARNESS)
-$(HARNESS): $(HARNESS_SRC) | check-tools
+$(HARNESS): $(HARNESS_SRC)
+	@test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
 	@mkdir -p $(@D)
-	$(HOSTCC) -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lelf -lpthread -lutil
+	$(HOSTCC) -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lpthread -lutil
 
-sizes: firmware
+_sizes: $(HEX_FILES)
 	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.sizes \
 	  --boards-txt $(ARDUINO_AVR)/boards.txt --out $(BUILD)/sizes.json \
 	  $(foreach b,$(BOARDS),$(b)=$(BUILD)/$(b)/firmware.elf)
 
 # Upload to a real board (Arduino bootloaders: arduino/115200 on the Uno, wiring on the Mega).
-flash-uno: $(BUILD)/uno/firmware.hex
-	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$<:i
-flash-uno-robot: $(BUILD)/uno-robot/firmware.hex
-	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$<:i
-flash-mega: $(BUILD)/mega/firmware.hex
-	$(AVRDUDE) -p atmega2560 -c wiring -P $(PORT) -b 115200 -D -U flash:w:$<:i
+flash-uno: firmware
+	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/uno/firmware.hex:i
+flash-uno-robot: firmware
+	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/uno-robot/firmware.hex:i
+flash-mega: firmware
+	$(AVRDUDE) -p atmega2560 -c wiring -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/mega/firmware.hex:i
 
 clean:
 	rm -rf $(BUILD)

@@ -321,8 +321,7 @@ def look_ahead(s, rs, rf, r, grid, wrng):
     rs[r, R_STATE] = RETURNING
     rs[r, R_TX] = s.nest_x
     rs[r, R_TY] = s.nest_y
-    if s.controller != CTRL_IANT13:
-        rs[r, R_DELAY] += s.scan_ticks
+    rs[r, R_DELAY] += s.scan_ticks
     return True
 
 
@@ -422,6 +421,7 @@ def at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng):
     rs[r, R_NEIGH] = -1
     rs[r, R_TSEARCH] = 0
     rs[r, R_STATE] = DEPARTING
+    rs[r, R_DELAY] += s.nest_ticks
 
 
 # --------------------------------------------------------------- drone ---

@@ -94,7 +94,8 @@ class Settings(NamedTuple):
     controller: int  # RuleSet.id
     search_delay: int  # iant13: ticks per search step
     turn_every: int  # iant13: search steps per turn
-    scan_ticks: int  # cpfa7: pause after a find
+    scan_ticks: int  # pause after a find, scanning for neighbours
+    nest_ticks: int  # pause at the nest after each trip
     p_tag: float  # chance of detecting a tag looked at
     p_neighbour: float  # chance of counting a neighbouring tag
     loc_ax: float  # localisation error SD = max(a d + b, 0), cells, per axis

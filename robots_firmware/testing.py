@@ -1,0 +1,153 @@
+"""Run the firmware in simavr and talk to it: helpers for the tests and for
+host-in-the-loop runs.
+
+:func:`build` runs ``make -C robots_firmware`` (quick when nothing changed)
+and fails with a clear message when the AVR toolchain or simavr is missing;
+:class:`SimulatedBoard` starts the GPL-3 pty harness (a separate process:
+nothing here links simavr) and gives a :class:`FirmwareLink` to it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from robots_firmware.link import FirmwareLink
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+BUILD = Path(os.environ.get("HS_FIRMWARE_BUILD", HERE / "build"))
+HARNESS = BUILD / "simavr" / "hs_simavr_pty"
+
+#: Build name -> simavr MCU name.
+MCU = {"uno": "atmega328p", "mega": "atmega2560", "uno-robot": "atmega328p"}
+
+
+class FirmwareBuildError(RuntimeError):
+    """The firmware or the harness could not be built."""
+
+
+def elf_path(board: str) -> Path:
+    return BUILD / board / "firmware.elf"
+
+
+def build(extra_args: tuple[str, ...] = ()) -> Path:
+    """Build the firmware and the harness with make; return the build dir.
+
+    Raises FirmwareBuildError with make's output when it fails, for example
+    when avr-gcc, arduino-core-avr or libsimavr-dev is missing (``make -C
+    robots_firmware deps`` installs them).
+    """
+    if shutil.which("make") is None:
+        raise FirmwareBuildError("make is not installed; the firmware tests need make and the AVR toolchain")
+    cmd = ["make", "-C", str(HERE), f"PYTHON={sys.executable}", *extra_args]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FirmwareBuildError(
+            "building the firmware failed (is the AVR toolchain installed? run "
+            "'make -C robots_firmware deps'):\n" + proc.stdout[-3000:] + proc.stderr[-3000:]
+        )
+    return BUILD
+
+
+class SimulatedBoard:
+    """One simulated Arduino running the firmware, reachable over a pty.
+
+    ``with SimulatedBoard("uno") as board: board.link.command("ready")``.
+    ``eeprom``: path of the EEPROM image kept across runs (a power cycle is
+    :meth:`power_cycle`); :meth:`reset` is a warm reset (the reset button).
+    """
+
+    def __init__(self, board: str = "uno", eeprom: str | os.PathLike | None = None,
+                 elf: str | os.PathLike | None = None, realtime: bool = False,
+                 max_seconds: float = 1800.0, timeout: float = 10.0):
+        if board not in MCU:
+            raise ValueError(f"board must be one of {', '.join(MCU)}, got {board!r}")
+        self.board = board
+        self.elf = Path(elf) if elf else elf_path(board)
+        self._tmp = tempfile.TemporaryDirectory(prefix="hs_simavr_")
+        self.eeprom = Path(eeprom) if eeprom else Path(self._tmp.name) / "eeprom.bin"
+        self.pty_link = Path(self._tmp.name) / "uart0"
+        self.realtime = realtime
+        self.max_seconds = max_seconds
+        self.timeout = timeout
+        self.proc: subprocess.Popen | None = None
+        self.link: FirmwareLink | None = None
+
+    # -- process ------------------------------------------------------------
+    def start(self) -> "SimulatedBoard":
+        if not HARNESS.is_file() or not self.elf.is_file():
+            raise FirmwareBuildError(
+                f"missing {HARNESS if not HARNESS.is_file() else self.elf}; run "
+                "'make -C robots_firmware' first (robots_firmware.testing.build())"
+            )
+        cmd = [str(HARNESS), "--mcu", MCU[self.board], "--elf", str(self.elf),
+               "--link", str(self.pty_link), "--eeprom", str(self.eeprom),
+               "--max-seconds", str(self.max_seconds)]
+        if self.realtime:
+            cmd.append("--rt")
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # simavr prints a few lines of its own; ours is "pty /dev/pts/N"
+        line = self.proc.stdout.readline()
+        while line and not line.startswith("pty "):
+            line = self.proc.stdout.readline()
+        if not line.startswith("pty "):
+            err = self.proc.stderr.read() if self.proc.poll() is not None else ""
+            self.stop()
+            raise FirmwareBuildError(f"the simavr harness did not start: {line!r} {err}")
+        self.link = FirmwareLink(str(self.pty_link), timeout=self.timeout)
+        self.link.handshake()
+        return self
+
+    def stop(self) -> None:
+        """Stop the harness (it saves the EEPROM image first)."""
+        if self.link is not None:
+            self.link.close()
+            self.link = None
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.send_signal(signal.SIGTERM)
+                try:
+                    self.proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait()
+            for stream in (self.proc.stdout, self.proc.stderr):
+                if stream:
+                    stream.close()
+            self.proc = None
+
+    def power_cycle(self) -> None:
+        """Switch off (EEPROM image saved) and on again: a cold start."""
+        self.stop()
+        self.start()
+
+    def reset(self) -> None:
+        """A warm reset (SIGUSR1 to the harness): the firmware reboots."""
+        assert self.proc is not None and self.link is not None
+        self.link.drain()
+        self.proc.send_signal(signal.SIGUSR1)
+        # the reboot prints "ready"; wait for it so no old reply is mistaken
+        deadline = time.monotonic() + self.timeout
+        while time.monotonic() < deadline:
+            if self.link.readline() == "ready":
+                break
+        else:
+            raise TimeoutError("no 'ready' after the reset")
+        self.link.handshake()
+
+    def close(self) -> None:
+        self.stop()
+        self._tmp.cleanup()
+
+    def __enter__(self) -> "SimulatedBoard":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
