@@ -218,6 +218,8 @@ class Config:
         raw = self.to_dict()
         if overrides.get("controller", self.values["controller"]) != self.values["controller"]:
             del raw["parameters"]  # the old rule set's values mean nothing to the new one
+        if self.values["tags.layout"] == "clusters":
+            del raw["tags"]["count"]  # derived from tags.clusters, not given
         for key, val in overrides.items():
             _apply_override(raw, key, val)
         return resolve(raw, source=self.source)

@@ -318,7 +318,8 @@ class ReferenceRun:
             r.moves += 1
             self.walk_one_cell(r)
             self.look(r)
-            r.delay = self.s.search_delay - 1
+            if r.carrying is None:
+                r.delay = self.s.search_delay - 1
         else:
             self.walk_one_cell(r)
             self.cpfa_turn(i, r)

@@ -330,7 +330,8 @@ def search_step(s, params, rs, rf, rrng, r, grid, wrng):
     """One step of the correlated random walk, in the rule set's cadence.
 
     iant13: give up?, turn every ``turn_every`` steps (t pre-incremented on
-    informed walks), move, look, then idle ``search_delay - 1`` ticks.
+    informed walks), move, look, then idle ``search_delay - 1`` ticks unless
+    a tag was found (then the neighbour scan's pause follows instead).
     cpfa7: give up?, move, turn (pausing for it), look.
     """
     ctrl = s.controller
@@ -348,8 +349,8 @@ def search_step(s, params, rs, rf, rrng, r, grid, wrng):
             set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
         rs[r, R_MOVES] += 1
         search_move(s, rs, rf, r, wrng)
-        look_ahead(s, rs, rf, r, grid, wrng)
-        rs[r, R_DELAY] = s.search_delay - 1
+        if not look_ahead(s, rs, rf, r, grid, wrng):
+            rs[r, R_DELAY] = s.search_delay - 1
     else:
         search_move(s, rs, rf, r, wrng)
         turn_cpfa(s, params, rs, rf, rrng, r)

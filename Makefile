@@ -1,0 +1,27 @@
+# heteroswarm: set-up-and-go targets. Each creates .venv and installs the
+# project into it when needed, so a fresh clone needs only `make demo` or
+# `make test`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: demo test bench firmware firmware-deps clean
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test,dask]'
+	@touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/heteroswarm demo
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) bench/run.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache demo-output bench/results.json
