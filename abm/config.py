@@ -136,7 +136,8 @@ FIELDS: tuple[Field, ...] = (
     Field("tags.count", "int", 32, "tags",
           "number of tags (power_law: a multiple of 64; clustered: of tags.piles; "
           "clusters: the sum of tags.clusters)", 1, 10**7),
-    Field("tags.clusters", "intlist", [32], "tags", "clusters layout: size of each cluster",
+    Field("tags.clusters", "intlist", [32], "tags",
+          "size of each cluster (used by the clusters layout only)",
           1, 10**7),
     Field("tags.piles", "int", 4, "piles", "clustered layout: number of piles k", 1, 10**6),
     Field("tags.pile_radius_m", "float", 0.16, "m",
@@ -390,10 +391,6 @@ def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
             )
         v["tags.count"] = total
     else:
-        if "tags.clusters" in given:
-            raise ConfigError(
-                f"tags.clusters is only used with tags.layout = 'clusters' (layout is {layout!r})"
-            )
         n = v["tags.count"]
         if layout == "power_law" and n % 64:
             raise ConfigError(f"tags.count = {n}: the power_law layout needs a multiple of 64")

@@ -55,9 +55,12 @@ WIRE_SRC := $(ARDLIBS)/Wire/src/Wire.cpp $(ARDLIBS)/Wire/src/utility/twi.c
 LIB_C := $(wildcard $(LIBSRC)/*.c)
 LIB_CXX := $(wildcard $(LIBSRC)/*.cpp)
 
+# -mcall-prologues and no inlining of small functions: the float-float code is
+# call-heavy and would not fit an Uno otherwise.
+OPT ?= -Os -mcall-prologues -fno-inline-small-functions -fno-inline-functions-called-once
 # -DDECIMAL_DIG=9: Debian's core 1.8.7 WString.cpp needs it with gcc-avr 5.4 (facts section 8).
 COMMON := -DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
-	-Os -g -Wall -ffunction-sections -fdata-sections -flto -MMD -MP
+	$(OPT) -g -Wall -ffunction-sections -fdata-sections -flto -MMD -MP
 CSTD := -std=gnu11
 CXXSTD := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive
 
@@ -139,7 +142,7 @@ $(BUILD)/$(1)/libcore.a: $$($(1)_CORE_OBJ)
 	rm -f $$@
 	$(AR) rcs $$@ $$^
 $(BUILD)/$(1)/firmware.elf: $$($(1)_LIB_OBJ) $(BUILD)/$(1)/libcore.a
-	$(CC) -mmcu=$($(1)_MCU) -Os -flto -fuse-linker-plugin -Wl,--gc-sections -o $$@ $$($(1)_LIB_OBJ) $(BUILD)/$(1)/libcore.a -lm
+	$(CC) -mmcu=$($(1)_MCU) $(OPT) -flto -fuse-linker-plugin -Wl,--gc-sections -o $$@ $$($(1)_LIB_OBJ) $(BUILD)/$(1)/libcore.a -lm
 $(BUILD)/$(1)/firmware.hex: $(BUILD)/$(1)/firmware.elf
 	$(OBJCOPY) -O ihex -R .eeprom $$< $$@
 

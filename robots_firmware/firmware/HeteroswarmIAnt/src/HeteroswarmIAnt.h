@@ -6,6 +6,7 @@
 #define HETEROSWARM_IANT_H
 
 #include "hs_decisions.h"
+#include "hs_ff.h"
 #include "hs_hardware.h"
 #include "hs_numfmt.h"
 #include "hs_protocol.h"

@@ -2,6 +2,9 @@
  * abm/kernels/decisions.py, in float32, consuming exactly the same draws.
  * informed: 0 none, 1 pheromone, 2 memory; n: neighbour count 0..8, or -1
  * when no tag was found. The caller validates the inputs first.
+ * The real-valued steps are computed in float-float (hs_ff.h), so that the
+ * yes/no answers fall on the same side of the probability as the kernel's
+ * float64 and the angles agree to about 1e-9 relative.
  * SPDX-License-Identifier: MIT
  */
 #ifndef HS_DECISIONS_H
@@ -9,6 +12,7 @@
 
 #include <stdint.h>
 
+#include "hs_ff.h"
 #include "hs_generated_schema.h"
 #include "hs_rng.h"
 
@@ -31,9 +35,9 @@ uint8_t hs_search_giveup(const hs_params_t *p, hs_pcg32_t *r);
 /* Would hs_turn_angle divide by zero (iant13, informed, t = 0, delta > 0)? */
 uint8_t hs_turn_undefined(const hs_params_t *p, uint8_t informed, uint32_t t);
 /* The SD (rad) of the next turn for search-step counter t. */
-float hs_turn_sd(const hs_params_t *p, uint8_t informed, uint32_t t);
+hs_ff hs_turn_sd(const hs_params_t *p, uint8_t informed, uint32_t t);
 /* The next turn of the correlated random walk (rad); one normal. */
-float hs_turn_angle(const hs_params_t *p, hs_pcg32_t *r, uint8_t informed, uint32_t t);
+hs_ff hs_turn_angle(const hs_params_t *p, hs_pcg32_t *r, uint8_t informed, uint32_t t);
 uint8_t hs_lay_pheromone(const hs_params_t *p, hs_pcg32_t *r, int8_t n);
 uint8_t hs_site_fidelity(const hs_params_t *p, hs_pcg32_t *r, int8_t n);
 uint8_t hs_follow_pheromone(const hs_params_t *p, hs_pcg32_t *r, int8_t n);

@@ -3,7 +3,7 @@
  * Arduino's Stream::parseFloat cannot read an exponent and loses precision
  * past about 9 digits (robots facts section 7), and avr-libc's printf has no
  * %f without printf_flt, so the firmware converts numbers itself. Both
- * directions are exact: a 128-bit integer (eight 16-bit limbs, so the AVR
+ * directions are exact: a 192-bit integer (twelve 16-bit limbs, so the AVR
  * needs no 64-bit division) holds the scaled value, and rounding is
  * half-even on the exact remainder.
  * SPDX-License-Identifier: MIT
@@ -12,7 +12,7 @@
 
 #include <string.h>
 
-#define LIMBS 8 /* 16-bit limbs, least significant first: 128 bits */
+#define LIMBS 12 /* 16-bit limbs, least significant first: 192 bits */
 
 typedef struct {
   uint16_t h[LIMBS];
@@ -100,6 +100,26 @@ static void big_shr(big_t *x, uint8_t k) {
     for (uint8_t i = 0; i < LIMBS - 1; i++)
       x->h[i] = (uint16_t)((x->h[i] >> k) | (x->h[i + 1] << (16 - k)));
     x->h[LIMBS - 1] >>= k;
+  }
+}
+
+/* x += y */
+static void big_add(big_t *x, const big_t *y) {
+  uint32_t c = 0;
+  for (uint8_t i = 0; i < LIMBS; i++) {
+    c += (uint32_t)x->h[i] + y->h[i];
+    x->h[i] = (uint16_t)c;
+    c >>= 16;
+  }
+}
+
+/* x -= y, for x >= y */
+static void big_sub(big_t *x, const big_t *y) {
+  uint32_t b = 0;
+  for (uint8_t i = 0; i < LIMBS; i++) {
+    uint32_t d = (uint32_t)x->h[i] - y->h[i] - b;
+    x->h[i] = (uint16_t)d;
+    b = (d >> 16) & 1;
   }
 }
 
@@ -240,45 +260,83 @@ static uint8_t copy_str(char *buf, const char *s) {
   return n;
 }
 
-uint8_t hs_format_f32(float f, char *buf) {
+/* Split a finite float into sign, integer mantissa and binary exponent. */
+static void unpack(float f, uint8_t *neg, uint32_t *mant, int16_t *e2) {
   uint32_t bits;
   memcpy(&bits, &f, sizeof bits);
-  uint8_t neg = (uint8_t)(bits >> 31);
+  *neg = (uint8_t)(bits >> 31);
   uint8_t ex = (uint8_t)(bits >> 23);
-  uint32_t mant = bits & 0x7FFFFFUL;
-  int16_t e2;
-  if (ex == 0xFF) return copy_str(buf, mant ? "nan" : (neg ? "-inf" : "inf"));
+  *mant = bits & 0x7FFFFFUL;
   if (ex == 0) {
-    if (mant == 0) return copy_str(buf, "0");
-    e2 = -149;
+    *e2 = -149;
   } else {
-    mant |= 1UL << 23;
-    e2 = (int16_t)ex - 150;
+    *mant |= 1UL << 23;
+    *e2 = (int16_t)ex - 150;
   }
-  /* value = mant * 2^e2. Find p (decimals) with floor(value * 10^p) in
-   * [1e8, 1e9): then value has decimal exponent 8 - p exactly. */
-  int16_t l2 = (int16_t)bitlen32(mant) - 1 + e2;  /* floor(log2 value) */
+}
+
+/* Most bits kept between the parts of a float-float: lo is at most 2^-64
+ * of hi beyond this, too little to move a 9-digit rounding. */
+#define FF_MAX_SHIFT 64
+
+uint8_t hs_format_ff(float hi, float lo, char *buf) {
+  uint32_t bits;
+  memcpy(&bits, &hi, sizeof bits);
+  if (((bits >> 23) & 0xFF) == 0xFF) return copy_str(buf, (bits & 0x7FFFFFUL) ? "nan" : ((bits >> 31) ? "-inf" : "inf"));
+  uint8_t neg, lneg;
+  uint32_t mh, ml;
+  int16_t eh, el;
+  unpack(hi, &neg, &mh, &eh);
+  unpack(lo, &lneg, &ml, &el);
+  if (mh == 0) { /* hi == 0 means the value is 0 */
+    return copy_str(buf, "0");
+  }
+  /* value = (mh 2^s -+ ml) 2^e2 with e2 = el, s = eh - el; or mh 2^eh */
+  big_t m;
+  big_set(&m, mh);
+  int16_t e2 = eh;
+  if (ml != 0) {
+    int16_t s = eh - el;
+    if (s > FF_MAX_SHIFT) { /* keep only the direction of lo */
+      ml = 1;
+      s = FF_MAX_SHIFT;
+    }
+    big_shl(&m, (uint8_t)s);
+    e2 = eh - s;
+    big_t l;
+    big_set(&l, ml);
+    if (lneg == neg) {
+      big_add(&m, &l);
+    } else {
+      big_sub(&m, &l);
+    }
+  }
+  /* Find p (decimals) with floor(value * 10^p) in [1e8, 1e9): then the
+   * value's decimal exponent is 8 - p exactly. */
+  int16_t l2 = (int16_t)big_bitlen(&m) - 1 + e2; /* floor(log2 value) */
   int16_t p = 8 - (int16_t)(((int32_t)l2 * 1233) >> 12); /* 1233/4096 ~ log10(2) */
   if (p > HS_NUM_MAX_DECIMALS) p = HS_NUM_MAX_DECIMALS;
   uint32_t n;
   uint8_t round, sticky;
   for (;;) {
     if (p < 0) return copy_str(buf, "ovf");
-    big_t x;
-    big_set(&x, mant);
+    big_t x = m;
     for (int16_t k = 0; k < p; k++) big_mul_small(&x, 10);
     round = sticky = 0;
     if (e2 >= 0) {
+      if (big_bitlen(&x) + e2 > 31) { /* too big for this p */
+        p--;
+        continue;
+      }
       big_shl(&x, (uint8_t)e2);
     } else {
       int16_t k = -e2;
       round = big_bit(&x, k - 1);
       sticky = big_any_below(&x, k - 1);
-      if (k >= LIMBS * 16) {
+      if (k >= LIMBS * 16)
         big_set(&x, 0);
-      } else {
+      else
         big_shr(&x, (uint8_t)k);
-      }
     }
     if (big_bitlen(&x) > 30 || big_low32(&x) >= 1000000000UL) {
       p--;
@@ -319,6 +377,8 @@ uint8_t hs_format_f32(float f, char *buf) {
   buf[o] = 0;
   return o;
 }
+
+uint8_t hs_format_f32(float f, char *buf) { return hs_format_ff(f, 0.0f, buf); }
 
 uint32_t hs_crc32_update(uint32_t crc, const uint8_t *data, uint16_t len) {
   crc = ~crc;

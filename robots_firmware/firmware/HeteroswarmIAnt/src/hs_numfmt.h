@@ -47,6 +47,9 @@ uint8_t hs_parse_i32(const char *s, uint8_t len, int32_t min, int32_t max, int32
  * buf must hold HS_NUM_FORMAT_MAX + 1 bytes. Returns the length. */
 uint8_t hs_format_f32(float f, char *buf);
 
+/* The same for the exact value hi + lo of a float-float (hs_ff.h). */
+uint8_t hs_format_ff(float hi, float lo, char *buf);
+
 /* Write v in decimal; buf must hold 11 bytes. Returns the length. */
 uint8_t hs_format_u32(uint32_t v, char *buf);
 

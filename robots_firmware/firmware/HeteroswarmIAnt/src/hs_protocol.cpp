@@ -268,9 +268,11 @@ void HsProtocol::run() {
       error(F("argument 2: an informed iant13 walk starts at t = 1"));
       return;
     }
+    hs_ff d = hs_turn_angle(&params_, &rng_, inf, t);
+    char buf[HS_NUM_FORMAT_MAX + 1];
+    hs_format_ff(d.hi, d.lo, buf);
     io_.print(F("turn,"));
-    printFloat(hs_turn_angle(&params_, &rng_, inf, t));
-    io_.println();
+    io_.println(buf);
   } else if (is(PSTR("lay"))) {
     int8_t n;
     if (!wantArgs(1) || !argNeighbours(1, &n)) return;

@@ -3,8 +3,6 @@
  */
 #include "hs_rng.h"
 
-#include <math.h>
-
 #include "hs_generated_schema.h"
 
 #define PCG_MULT 6364136223846793005ULL
@@ -34,20 +32,17 @@ float hs_uniform(hs_pcg32_t *r) {
   return (float)(hs_pcg32_next(r) >> 8) * 5.9604644775390625e-8f;
 }
 
-float hs_normal(hs_pcg32_t *r) {
+hs_ff hs_normal(hs_pcg32_t *r) {
   float u1 = 1.0f - hs_uniform(r); /* in (0, 1], exact */
   uint32_t k = hs_pcg32_next(r) >> 8;
   uint8_t q = (uint8_t)(k >> 22);
-  /* a in [0, pi/2): float32 cos and sin are accurate to ~1e-7 there */
-  float a = (float)(k & 0x3FFFFFUL) * 2.384185791015625e-7f * 1.57079632679489662f;
-  float c;
-  if (q == 0)
-    c = cosf(a);
-  else if (q == 1)
-    c = -sinf(a);
-  else if (q == 2)
-    c = -cosf(a);
-  else
-    c = sinf(a);
-  return sqrtf(-2.0f * logf(u1)) * c;
+  hs_ff c, s;
+  hs_ff_quarter_cos_sin(k & 0x3FFFFFUL, &c, &s);
+  hs_ff v = (q == 0) ? c : (q == 1) ? s : (q == 2) ? c : s;
+  if (q == 1 || q == 2) { /* cos(a + pi/2) = -sin(a), cos(a + pi) = -cos(a) */
+    v.hi = -v.hi;
+    v.lo = -v.lo;
+  }
+  hs_ff rad = hs_ff_sqrt(hs_ff_mul_f(hs_ff_log(hs_ff_from(u1)), -2.0f));
+  return hs_ff_mul(rad, v);
 }

@@ -1,0 +1,158 @@
+"""What the GA maximises: a generic objective protocol and its implementations.
+
+An objective is a picklable object with a genome space (names and closed
+bounds), a way to draw a random genome, and a pure scoring function
+``evaluate(genome, shared, own) -> scores``: one score per evaluation e,
+computed from the genome and two SeedSequences, ``shared[e]`` (common to
+every individual of a generation: the tag layout, as iAnt-Sim's common
+random numbers, facts 1.7) and ``own[e]`` (this individual's run). Fitness
+is the mean of the scores. The loop knows nothing else about an objective,
+so other worlds (the coverage world's gains) plug in without touching it.
+
+* :class:`ForagingObjective`: tags collected per run of a foraging world
+  (DESIGN.md section 6), for either rule set.
+* :class:`BenchmarkObjective`: DEAP's benchmark functions (negated, since
+  the loop maximises), to test the loop against known optima.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from abm.config import Config
+
+__all__ = ["Objective", "ForagingObjective", "BenchmarkObjective"]
+
+
+@runtime_checkable
+class Objective(Protocol):
+    """The interface the GA loop uses. Implementations must pickle."""
+
+    #: Short label, recorded in outputs.
+    name: str
+    #: Gene names in genome order.
+    names: tuple[str, ...]
+    #: Closed bounds per gene (float64 arrays); operators keep genomes inside.
+    lows: np.ndarray
+    highs: np.ndarray
+    #: Column name of the fitness in the per-generation CSVs.
+    fitness_column: str
+    #: True if scores do not depend on the seeds (one post-evaluation suffices).
+    deterministic: bool
+
+    def random(self, rng: np.random.Generator) -> np.ndarray:
+        """A random genome (for the initial population)."""
+
+    def evaluate(self, genome: np.ndarray, shared: Sequence[np.random.SeedSequence],
+                 own: Sequence[np.random.SeedSequence]) -> np.ndarray:
+        """One score per evaluation (float64, larger is better)."""
+
+    def identity(self) -> dict[str, Any]:
+        """What a resumed run must match (JSON-serialisable)."""
+
+    def warm(self) -> None:
+        """Prepare the process for fast evaluation (compile kernels); idempotent."""
+
+
+class ForagingObjective:
+    """Tags collected in one run of a foraging world, per evaluation.
+
+    Evaluation e runs ``config`` with the genome as its controller
+    parameters, tag layout from ``shared[e]`` and everything else (robot
+    decisions, departures, error draws) from ``own[e]``:
+    ``run_once(config.with_parameters(genome), seed=own[e], layout_seed=shared[e])``.
+    Score unit: tags delivered to the nest per run.
+    """
+
+    deterministic = False
+
+    def __init__(self, config: Config):
+        self.config = config
+        rs = config.rule_set
+        self.rule_set_name = rs.name
+        self.name = f"foraging:{config['name']}"
+        self.names = rs.names
+        self.lows = rs.lows
+        self.highs = rs.highs
+        # iAnt-Sim 2013 wrote tagsCollected (facts 1.7), HEAD wrote fitness (2.7).
+        self.fitness_column = "tagsCollected" if rs.name == "iant13" else "fitness"
+
+    @property
+    def controller(self) -> str:
+        return self.rule_set_name
+
+    def random(self, rng: np.random.Generator) -> np.ndarray:
+        return self.config.rule_set.random(rng)
+
+    def evaluate(self, genome, shared, own) -> np.ndarray:
+        from abm.simulate import run_once
+
+        cfg = self.config.with_parameters(genome)
+        return np.array([run_once(cfg, seed=o, layout_seed=s).tags_collected
+                         for s, o in zip(shared, own)], dtype=np.float64)
+
+    def identity(self) -> dict[str, Any]:
+        return {"objective": "foraging", "controller": self.rule_set_name,
+                "config_hash": self.config.config_hash()}
+
+    def warm(self) -> None:
+        from abm.simulate import warm_kernels
+
+        warm_kernels()
+
+
+def _sphere(x):
+    from deap import benchmarks
+
+    return benchmarks.sphere(x)[0]
+
+
+def _rastrigin(x):
+    from deap import benchmarks
+
+    return benchmarks.rastrigin(x)[0]
+
+
+# name -> (function, low, high): DEAP's benchmark functions (minimised there),
+# on the domains of deap.benchmarks' documentation.
+_BENCHMARKS = {
+    "sphere": (_sphere, -5.12, 5.12),
+    "rastrigin": (_rastrigin, -5.12, 5.12),
+}
+
+
+class BenchmarkObjective:
+    """``-f(x)`` for one of DEAP's benchmark functions ``f`` (global optimum 0 at x = 0).
+
+    Deterministic: the seeds are ignored and every evaluation scores the same.
+    """
+
+    deterministic = True
+    fitness_column = "fitness"
+
+    def __init__(self, function: str = "sphere", dim: int = 5):
+        if function not in _BENCHMARKS:
+            raise ValueError(f"unknown benchmark {function!r}; known: {', '.join(_BENCHMARKS)}")
+        self.function = function
+        self.dim = int(dim)
+        _, low, high = _BENCHMARKS[function]
+        self.name = f"{function}{self.dim}"
+        self.names = tuple(f"x{i}" for i in range(self.dim))
+        self.lows = np.full(self.dim, low)
+        self.highs = np.full(self.dim, high)
+
+    def random(self, rng: np.random.Generator) -> np.ndarray:
+        return rng.uniform(self.lows, self.highs)
+
+    def evaluate(self, genome, shared, own) -> np.ndarray:
+        value = -float(_BENCHMARKS[self.function][0](list(map(float, genome))))
+        return np.full(len(shared), value)
+
+    def identity(self) -> dict[str, Any]:
+        return {"objective": "benchmark", "function": self.function, "dim": self.dim}
+
+    def warm(self) -> None:
+        pass

@@ -1,0 +1,79 @@
+"""The heteroswarm command: summaries, files, and one-line errors for bad input."""
+
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+
+def run_cli(args, env, cwd):
+    return subprocess.run([sys.executable, "-m", "heteroswarm.cli", *args], env=env, cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_simulate_writes_runs_and_trace_and_prints_the_summary(tmp_path, cli_env):
+    out, trace = tmp_path / "runs.parquet", tmp_path / "trace.parquet"
+    p = run_cli(["simulate", "testbed", "--set", "duration_s=300", "--replicates", "3",
+                 "--seed", "4", "--out", str(out), "--trace", str(trace)], cli_env, tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "tags collected" in p.stdout and "tags per hour" in p.stdout
+    runs = pd.read_parquet(out)
+    assert len(runs) == 3 and set(runs.seed) == {4}
+    assert len(pd.read_parquet(trace)) == 3 * 600 * 3  # replicates x ticks x (2 robots + drone)
+
+
+def test_json_summary_matches_the_rows(tmp_path, cli_env):
+    out = tmp_path / "r.parquet"
+    p = run_cli(["simulate", "iant-sim", "--set", "duration_s=300", "--replicates", "4",
+                 "--jobs", "2", "--json", "--out", str(out)], cli_env, tmp_path)
+    assert p.returncode == 0, p.stderr
+    summary = json.loads(p.stdout)
+    runs = pd.read_parquet(out)
+    assert summary["tags_collected"]["mean"] == pytest.approx(runs.tags_collected.mean())
+    assert summary["replicates"] == 4 and summary["controller"] == "iant13"
+
+
+def test_config_prints_a_loadable_resolved_toml(tmp_path, cli_env):
+    p = run_cli(["config", "testbed", "--set", "robots.count=5"], cli_env, tmp_path)
+    assert p.returncode == 0
+    (tmp_path / "c.toml").write_text(p.stdout)
+    p2 = run_cli(["config", str(tmp_path / "c.toml")], cli_env, tmp_path)
+    assert p2.stdout == p.stdout
+
+
+BAD = {
+    "unknown key": (["--set", "robots.cout=3"], "unknown config key 'robots.cout'"),
+    "out of bounds": (["--set", "robots.count=0"], r"robots.count = 0 is not allowed; expected an integer in [1, 100000]"),
+    "wrong type": (["--set", "drone.enabled=maybe"], "drone.enabled = 'maybe' is not allowed; expected true or false"),
+    "parameter out of bounds": (["--set", "parameters.dirTimePow=7"], "allowed range [0, 5]"),
+    "bad replicates": (["--replicates", "-2"], "expected a positive integer"),
+    "bad seed": (["--seed", "x"], "expected an integer >= 0"),
+    "unknown option": (["--replicate", "3"], "unrecognized arguments"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_input_is_one_line_exit_2_and_no_file(case, tmp_path, cli_env):
+    extra, message = BAD[case]
+    out = tmp_path / "out.parquet"
+    p = run_cli(["simulate", "testbed", *extra, "--out", str(out)], cli_env, tmp_path)
+    assert p.returncode == 2
+    assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
+    assert message in p.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_malformed_toml_and_parameter_files(tmp_path, cli_env):
+    (tmp_path / "w.toml").write_text("[robots\ncount = 2\n")
+    (tmp_path / "p.csv").write_text("walkDropRate,decayRate\nfast,0.1\n")
+    out = tmp_path / "o.parquet"
+    for args, message in ((["simulate", str(tmp_path / "w.toml")], "cannot parse"),
+                          (["simulate", "testbed", "--params", str(tmp_path / "p.csv")],
+                           "walkDropRate = 'fast' is not a number"),
+                          (["simulate", "nowhere.toml"], "no preset or file")):
+        p = run_cli([*args, "--out", str(out)], cli_env, tmp_path)
+        assert p.returncode == 2 and message in p.stderr, p.stderr
+        assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
+        assert not out.exists()

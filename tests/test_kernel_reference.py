@@ -1,0 +1,72 @@
+"""The numba kernel and the plain-Python reference make identical runs."""
+
+import numpy as np
+import pytest
+
+from abm.config import load_config
+from abm.kernels.foraging import run_foraging
+from abm.kernels.state import C_DELIVERIES, C_LOG, C_PHEROMONES, P_DECAYS, P_UPDATED, P_X, P_Y
+from abm.reference import run_reference
+from abm.world import build_world
+
+CASES = {
+    "iant13-observed-drone": ("testbed", {}),
+    "iant13-none-nodrone": ("testbed", {"error.model": "none", "drone.enabled": False}),
+    "iant13-4x8-drone": ("testbed", {"tags.clusters": [8, 8, 8, 8]}),
+    "iant13-powerlaw-sim": ("iant-sim", {"duration_s": 600.0}),
+    "iant13-powerlaw-observed-drone": ("iant-sim", {"duration_s": 600.0, "error.model": "observed",
+                                                    "drone.enabled": True, "drone.max_reports": 3}),
+    "cpfa7-observed-nodrone": ("cpfa-argos", {"duration_s": 900.0}),
+    "cpfa7-none-drone": ("cpfa-argos", {"duration_s": 900.0, "error.model": "none",
+                                        "drone.enabled": True}),
+    "cpfa7-testbed-drone": ("testbed", {"controller": "cpfa7"}),
+    "cpfa7-testbed-none-nodrone": ("testbed", {"controller": "cpfa7", "error.model": "none",
+                                               "drone.enabled": False}),
+}
+
+
+def kernel_and_reference(cfg, seed):
+    world = build_world(cfg, seed, trace=True)
+    ref = run_reference(build_world(cfg, seed, trace=True))
+    run_foraging(*world.kernel_args())
+    return world, ref
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("case", list(CASES))
+def test_kernel_equals_reference(case, seed):
+    preset, over = CASES[case]
+    cfg = load_config(preset, over)
+    world, ref = kernel_and_reference(cfg, seed)
+
+    deliveries = [tuple(int(v) for v in row) for row in world.deliv[: world.counters[C_DELIVERIES]]]
+    assert deliveries == ref.deliveries
+    assert np.array_equal(world.trace, np.array(ref.trace, dtype=np.int32))
+    assert np.array_equal(world.trace_drone, np.array(ref.drone_trace, dtype=np.float32))
+    kernel_ph = [(int(world.ph[i, P_X]), int(world.ph[i, P_Y]), float(world.phw[i]),
+                  int(world.ph[i, P_UPDATED]), bool(world.ph[i, P_DECAYS]))
+                 for i in range(world.counters[C_PHEROMONES])]
+    assert kernel_ph == [(p.x, p.y, p.weight, p.updated, p.decays) for p in ref.pheromones]
+    log = [tuple(int(v) for v in row) for row in world.plog[: world.counters[C_LOG]]]
+    assert log == ref.lay_log
+
+
+def test_the_comparison_is_not_vacuous():
+    """The cases exercise deliveries, robot pheromones and drone waypoints."""
+    seen = {"deliveries": 0, "robot": 0, "drone": 0}
+    for preset, over in CASES.values():
+        world, ref = kernel_and_reference(load_config(preset, over), 0)
+        seen["deliveries"] += len(ref.deliveries)
+        seen["robot"] += sum(1 for e in ref.lay_log if e[3] == 0)
+        seen["drone"] += sum(1 for e in ref.lay_log if e[3] == 1)
+    assert min(seen.values()) > 5, seen
+
+
+def test_a_changed_rule_is_detected():
+    """A kernel world run with different parameters diverges from the reference."""
+    cfg = load_config("testbed")
+    world = build_world(cfg, 0, trace=True)
+    ref = run_reference(build_world(cfg, 0, trace=True))
+    world.params[cfg.rule_set.index("walkDropRate")] = 0.5
+    run_foraging(*world.kernel_args())
+    assert not np.array_equal(world.trace, np.array(ref.trace, dtype=np.int32))

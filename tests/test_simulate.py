@@ -1,0 +1,102 @@
+"""Replicates: seeding, parallel equality, tidy rows, traces, Parquet files."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from abm.config import load_config
+from abm.simulate import (
+    RUN_COLUMNS,
+    TRACE_COLUMNS,
+    read_metadata,
+    run_once,
+    simulate,
+    summarize,
+    write_parquet,
+)
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config("testbed", {"duration_s": 600.0})
+
+
+def test_same_seed_same_result_in_process_and_with_two_workers(cfg):
+    a = simulate(cfg, replicates=4, seed=11, jobs=1, progress=False).runs
+    b = simulate(cfg, replicates=4, seed=11, jobs=1, progress=False).runs
+    c = simulate(cfg, replicates=4, seed=11, jobs=2, progress=False).runs
+    pd.testing.assert_frame_equal(a, b)
+    pd.testing.assert_frame_equal(a, c)
+
+
+def test_different_seeds_differ(cfg):
+    a = simulate(cfg, replicates=4, seed=1, progress=False).runs
+    b = simulate(cfg, replicates=4, seed=2, progress=False).runs
+    assert a["delivery_times_s"].tolist() != b["delivery_times_s"].tolist()
+    assert a["delivery_times_s"].iloc[0] != a["delivery_times_s"].iloc[1]
+
+
+def test_replicate_i_is_the_same_run_whatever_the_count(cfg):
+    few = simulate(cfg, replicates=2, seed=5, progress=False).runs
+    many = simulate(cfg, replicates=5, seed=5, progress=False).runs
+    pd.testing.assert_frame_equal(few, many.iloc[:2])
+
+
+def test_rows_are_tidy_and_consistent(cfg):
+    runs = simulate(cfg, replicates=3, seed=0, progress=False).runs
+    assert list(runs.columns) == list(RUN_COLUMNS)
+    for r in runs.itertuples():
+        times = np.asarray(r.delivery_times_s)
+        assert len(times) == r.tags_collected <= r.tags_total
+        assert np.all(np.diff(times) >= 0) and (len(times) == 0 or times[-1] <= r.duration_s)
+        assert r.tags_per_hour == pytest.approx(r.tags_collected / (r.duration_s / 3600))
+        assert r.duration_s == 600.0
+        assert (r.first_delivery_s == times[0]) if len(times) else np.isnan(r.first_delivery_s)
+
+
+def test_summary_is_mean_and_standard_error():
+    runs = pd.DataFrame({"tags_collected": [1, 2, 3, 6], "tags_per_hour": [2, 4, 6, 12]})
+    s = summarize(runs)
+    assert s["tags_collected"]["mean"] == 3.0
+    assert s["tags_collected"]["se"] == pytest.approx(np.std([1, 2, 3, 6], ddof=1) / 2)
+
+
+def test_trace_has_every_robot_and_the_drone_every_tick(cfg):
+    res = simulate(cfg, replicates=2, seed=3, trace=True, progress=False)
+    tr = res.trace
+    assert list(tr.columns) == list(TRACE_COLUMNS)
+    ticks = 1200
+    assert len(tr) == 2 * ticks * (cfg["robots.count"] + 1)
+    robots = tr[tr.agent == "robot"]
+    assert set(robots.state.unique()) <= {"departing", "searching", "returning"}
+    assert robots.x_m.between(0, 2.5).all() and robots.y_m.between(0, 2.5).all()
+    # robots move at most one cell (8 cm, diagonal: 11.3 cm) per tick
+    for (_, _), g in robots.groupby(["replicate", "agent_id"]):
+        step = np.hypot(np.diff(g.x_m), np.diff(g.y_m))
+        assert step.max() <= 0.08 * np.sqrt(2) + 1e-9
+
+
+def test_run_once_is_a_pure_function_of_config_and_seed(cfg):
+    a = run_once(cfg, 9)
+    b = run_once(cfg, 9)
+    assert a.tags_collected == b.tags_collected
+    assert np.array_equal(a.delivery_ticks, b.delivery_ticks)
+
+
+def test_layout_seed_gives_common_random_numbers():
+    cfg = load_config("iant-sim", {"duration_s": 300.0})
+    lay = np.random.SeedSequence(77)
+    a = run_once(cfg, 1, layout_seed=lay)
+    b = run_once(cfg, 2, layout_seed=lay)
+    assert not np.array_equal(a.delivery_ticks, b.delivery_ticks)
+
+
+def test_parquet_round_trip_with_provenance(tmp_path, cfg):
+    runs = simulate(cfg, replicates=2, seed=0, progress=False).runs
+    path = tmp_path / "runs.parquet"
+    write_parquet(runs, path, {"seed": 0, "config_hash": cfg.config_hash()})
+    back = pd.read_parquet(path)
+    assert back["tags_collected"].tolist() == runs["tags_collected"].tolist()
+    assert [list(x) for x in back["delivery_times_s"]] == runs["delivery_times_s"].tolist()
+    assert read_metadata(path)["config_hash"] == cfg.config_hash()
+    assert not list(tmp_path.glob(".*tmp"))
