@@ -147,8 +147,9 @@ class ReferenceResult:
 class ReferenceRun:
     """One run of the rules, object by object."""
 
-    def __init__(self, world: World, deciders=None):
+    def __init__(self, world: World, deciders=None, record_trace: bool = True):
         s = world.settings
+        self.record_trace = record_trace
         self.s = s
         self.rule = RULE_SET_BY_ID[s.controller]
         self.iant = self.rule.name == "iant13"
@@ -424,12 +425,17 @@ class ReferenceRun:
                 self.fly(tick)
             for i, r in enumerate(self.robots):
                 self.act(i, r, tick)
-            self.out.trace.append([(r.x, r.y, r.state) for r in self.robots])
-            self.out.drone_trace.append(self.drone)
+            if self.record_trace:
+                self.out.trace.append([(r.x, r.y, r.state) for r in self.robots])
+                self.out.drone_trace.append(self.drone)
         self.out.pheromones = list(self.pheromones)
         return self.out
 
 
-def run_reference(world: World, deciders=None) -> ReferenceResult:
-    """Run the reference rules on a freshly built ``world`` (not yet run)."""
-    return ReferenceRun(world, deciders).run()
+def run_reference(world: World, deciders=None, record_trace: bool = True) -> ReferenceResult:
+    """Run the reference rules on a freshly built ``world`` (not yet run).
+
+    ``deciders``: one decider per robot (default: each robot's own stream);
+    ``record_trace``: keep every robot's cell and state per tick.
+    """
+    return ReferenceRun(world, deciders, record_trace).run()

@@ -25,6 +25,7 @@ LIBSRC := $(CURDIR)/firmware/HeteroswarmIAnt/src
 SKETCH := $(CURDIR)/firmware/iant_heteroswarm/iant_heteroswarm.ino
 HARNESS_SRC := $(CURDIR)/simavr_harness/hs_simavr_pty.c
 HARNESS := $(BUILD)/simavr/hs_simavr_pty
+HOSTCHECK := $(BUILD)/host/hs_hostcheck
 
 CC := avr-gcc
 CXX := avr-g++
@@ -64,7 +65,7 @@ COMMON := -DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
 CSTD := -std=gnu11
 CXXSTD := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive
 
-.PHONY: all firmware headers harness sizes deps check-tools clean flash-uno flash-mega flash-uno-robot \
+.PHONY: all firmware headers harness hostcheck sizes deps check-tools clean flash-uno flash-mega flash-uno-robot \
 	_firmware _sizes
 .DEFAULT_GOAL := all
 
@@ -73,11 +74,13 @@ HEX_FILES := $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
 # Headers first, in their own make run, so that the compile step sees their
 # final timestamps.
 all: headers
-	@$(MAKE) --no-print-directory _firmware harness _sizes
+	@$(MAKE) --no-print-directory _firmware harness $(HOSTCHECK) _sizes
 firmware: headers
 	@$(MAKE) --no-print-directory _firmware
 sizes: headers
 	@$(MAKE) --no-print-directory _sizes
+hostcheck: headers
+	@$(MAKE) --no-print-directory $(HOSTCHECK)
 _firmware: $(HEX_FILES)
 
 # Install the toolchain when something is missing (Debian/Ubuntu, needs root or sudo).
@@ -156,6 +159,14 @@ $(HARNESS): $(HARNESS_SRC)
 	@test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
 	@mkdir -p $(@D)
 	$(HOSTCC) -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lpthread -lutil
+
+# The portable C parts built for the host (MIT), for the numerics tests:
+# IEEE float32 without contraction into fused multiply-adds, as on the AVR.
+HOST_SRC := $(addprefix $(LIBSRC)/,hs_numfmt.c hs_ff.c hs_rng.c hs_decisions.c)
+$(HOSTCHECK): $(CURDIR)/hostcheck/hs_hostcheck.c $(HOST_SRC) $(wildcard $(LIBSRC)/*.h) $(GEN)/hs_generated_schema.h
+	@mkdir -p $(@D)
+	$(HOSTCC) -std=gnu11 -O2 -Wall -Wextra -ffp-contract=off -fexcess-precision=standard -DHS_HOST_TEST \
+	  -I$(GEN) -I$(LIBSRC) -o $@ $(CURDIR)/hostcheck/hs_hostcheck.c $(HOST_SRC) -lm
 
 _sizes: $(HEX_FILES)
 	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.sizes \

@@ -117,7 +117,9 @@ def goal_step(s, rs, r, wrng, gains):
         nx = x + NB_DX[k]
         ny = y + NB_DY[k]
         g = 0.0
-        if 0 <= nx < s.width and 0 <= ny < s.height:
+        # a step with no component toward the target cannot gain: skip its sqrt
+        toward = NB_DX[k] * (tx - x) + NB_DY[k] * (ty - y) > 0
+        if toward and 0 <= nx < s.width and 0 <= ny < s.height:
             g = d0 - math.sqrt(float((tx - nx) * (tx - nx) + (ty - ny) * (ty - ny)))
             if g < 0.0:
                 g = 0.0
@@ -195,19 +197,25 @@ def decay_pheromones(s, params, ph, phw, counters, tick):
     list keeps its insertion order.
     """
     keep = 0
+    last_dt = -1  # entries read together share dt: compute each factor once
+    factor = 1.0
     for k in range(counters[C_PHEROMONES]):
         w = phw[k]
         if ph[k, P_DECAYS]:
             dt = tick - ph[k, P_UPDATED]
             if dt > 0:
-                if s.controller == CTRL_IANT13:
-                    w = w * (1.0 - params[I13_DECAY]) ** float(dt)
-                else:
-                    w = w * math.exp(-params[C7_DECAY] * dt)
+                if dt != last_dt:
+                    last_dt = dt
+                    if s.controller == CTRL_IANT13:
+                        factor = (1.0 - params[I13_DECAY]) ** float(dt)
+                    else:
+                        factor = math.exp(-params[C7_DECAY] * dt)
+                w = w * factor
             if w < s.ph_threshold:
                 continue
-        for c in range(ph.shape[1]):
-            ph[keep, c] = ph[k, c]
+        if keep != k:
+            for c in range(ph.shape[1]):
+                ph[keep, c] = ph[k, c]
         ph[keep, P_UPDATED] = tick
         phw[keep] = w
         keep += 1

@@ -208,3 +208,14 @@ uint8_t hs_ff_f_lt(float u, hs_ff a) {
   /* |a.lo| <= ulp(a.hi)/2, so only u == a.hi needs a.lo */
   return u < a.hi || (u == a.hi && a.lo > 0.0f);
 }
+
+#ifdef HS_HOST_TEST
+/* The constants, for tests/test_firmware_numerics.py (host build only). */
+hs_ff hs_ff_constant(uint8_t i) {
+  if (i == 0) return hs_ff_pi;
+  if (i == 1) return hs_ff_four_pi;
+  if (i == 2) return HALF_PI;
+  if (i == 3) return LN2;
+  return inv_fact((int8_t)(i - 4));
+}
+#endif

@@ -1,0 +1,544 @@
+"""The generational GA loop: evaluate, record, checkpoint, vary, repeat.
+
+Our own loop around DEAP's ``Statistics``, ``Logbook`` and ``HallOfFame``
+(DEAP's advice for anything beyond its canned algorithms; DESIGN.md
+section 6), so that it can keep elites, checkpoint after every generation,
+resume to exactly the uninterrupted result, and report progress. The GA is
+iAnt-Sim's (iant-simulator-facts sections 1.7 and 2.6); the operators are in
+:mod:`evolve.operators`.
+
+Seeding. Everything random comes from one root ``SeedSequence(seed)``
+through :func:`abm.rng.child` at these key paths, so no result depends on
+the backend, the number of workers, the chunking or a resume:
+
+======================  ==================================================
+``(0,)``                initial population (a numpy Generator)
+``(1, g)``              variation creating generation g >= 1 from g - 1
+``(2, g, e)``           shared seed of evaluation e in generation g (the tag
+                        layout every individual of g meets: common random
+                        numbers, as iAnt-Sim)
+``(3, g, i, e)``        own seed of individual i's evaluation e in g
+``(4, 0, j)/(4, 1, j)`` shared/own seeds of post-evaluation j, selection
+                        round (choosing the final best among candidates)
+``(5, 0, j)/(5, 1, j)`` shared/own seeds of post-evaluation j, report round
+                        (the best and the mean genome's recorded fitness)
+======================  ==================================================
+
+Post-evaluation (as iAnt-Sim HEAD, facts 2.6, on fresh seeds): the hall of
+fame's genomes and the final generation's best are run on the same
+``post_evaluations`` selection seeds; the one with the highest mean becomes
+the best. The best and the final population's per-gene mean genome are then
+run on fresh report seeds; those unbiased means and standard errors are
+what best.json records (an in-GA fitness is optimistic: it is a maximum of
+noisy estimates).
+
+Interruption. SIGINT and SIGTERM abandon the generation being evaluated;
+the state of the last complete generation (already checkpointed) stays, and
+:func:`evolve` returns with ``interrupted`` set to the signal number.
+Signals that arrive while a generation is being committed to disk wait
+until the commit is done.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from deap import base, tools
+
+from abm.rng import as_seed_sequence, child
+from evolve.operators import ORIGIN_INITIAL, clip_to_bounds, vary
+from evolve.parallel import Evaluator
+from evolve.presets import GASettings
+
+__all__ = [
+    "FitnessMax",
+    "Individual",
+    "GAState",
+    "EvolutionResult",
+    "Interrupted",
+    "SignalGuard",
+    "evolve",
+    "run_generations",
+    "post_evaluate",
+    "generation_tasks",
+    "CHECKPOINT_VERSION",
+]
+
+CHECKPOINT_VERSION = 1
+
+
+class FitnessMax(base.Fitness):
+    """A single maximised fitness (a plain module-level class, so it pickles)."""
+
+    weights = (1.0,)
+
+
+class Individual:
+    """A genome with its DEAP fitness and where it came from (for HallOfFame)."""
+
+    __slots__ = ("genome", "fitness", "generation", "index")
+
+    def __init__(self, genome: np.ndarray, fitness: float, generation: int, index: int):
+        self.genome = np.array(genome, dtype=np.float64)
+        self.fitness = FitnessMax((float(fitness),))
+        self.generation = int(generation)
+        self.index = int(index)
+
+    def __getstate__(self):
+        return (self.genome, self.fitness.values, self.generation, self.index)
+
+    def __setstate__(self, st):
+        self.genome = st[0]
+        self.fitness = FitnessMax(st[1])
+        self.generation = st[2]
+        self.index = st[3]
+
+    def __repr__(self) -> str:
+        return (f"Individual(gen={self.generation}, i={self.index}, "
+                f"fitness={self.fitness.values[0]:g})")
+
+
+def _same_genome(a: Individual, b: Individual) -> bool:
+    return bool(np.array_equal(a.genome, b.genome))
+
+
+def _fitness_of(ind: Individual) -> float:
+    return ind.fitness.values[0]
+
+
+def _mean(v) -> float:
+    return float(np.mean(v))
+
+
+def _std(v) -> float:
+    return float(np.std(v))
+
+
+def _min(v) -> float:
+    return float(np.min(v))
+
+
+def _max(v) -> float:
+    return float(np.max(v))
+
+
+def make_statistics() -> tools.Statistics:
+    """DEAP Statistics over fitness: avg, std, min, max (unit of the objective's score)."""
+    stats = tools.Statistics(key=_fitness_of)
+    stats.register("avg", _mean)
+    stats.register("std", _std)
+    stats.register("min", _min)
+    stats.register("max", _max)
+    return stats
+
+
+def standard_error(scores: np.ndarray) -> np.ndarray:
+    """SD / sqrt(n) of each row (n - 1 in the SD; NaN for one evaluation)."""
+    scores = np.atleast_2d(scores)
+    n = scores.shape[1]
+    if n < 2:
+        return np.full(scores.shape[0], np.nan)
+    return np.std(scores, axis=1, ddof=1) / np.sqrt(n)
+
+
+@dataclass
+class GAState:
+    """Everything a GA has done so far; the checkpoint is this, pickled.
+
+    Per-generation history is kept in full (``genomes[g]`` is generation g's
+    ``P x n`` array, ``scores[g]`` its ``P x E`` scores), so every output
+    file can be rewritten from the state alone. ``timings`` is the only
+    field that differs between identical runs.
+    """
+
+    seed: int
+    ga: dict[str, Any]
+    objective: dict[str, Any]
+    names: tuple[str, ...]
+    version: int = CHECKPOINT_VERSION
+    genomes: list[np.ndarray] = field(default_factory=list)
+    scores: list[np.ndarray] = field(default_factory=list)
+    origin: list[np.ndarray] = field(default_factory=list)
+    parents: list[np.ndarray] = field(default_factory=list)
+    logbook: tools.Logbook = field(default_factory=tools.Logbook)
+    hof: tools.HallOfFame | None = None
+    timings: list[dict[str, float]] = field(default_factory=list)
+    post: dict[str, Any] | None = None
+
+    @property
+    def generation(self) -> int:
+        """Number of generations evaluated (the next one's index)."""
+        return len(self.genomes)
+
+    def fitness(self, g: int = -1) -> np.ndarray:
+        """Mean score of each individual of generation g."""
+        return self.scores[g].mean(axis=1)
+
+    @property
+    def finished(self) -> bool:
+        return self.post is not None
+
+    def best_index(self, g: int = -1) -> int:
+        """Index of generation g's fittest individual (first of equals)."""
+        return int(np.argmax(self.fitness(g)))
+
+
+def new_state(objective, ga: GASettings, root: np.random.SeedSequence) -> GAState:
+    return GAState(seed=int(root.entropy), ga=ga.as_dict(), objective=objective.identity(),
+                   names=tuple(objective.names),
+                   hof=tools.HallOfFame(ga.hall_of_fame, similar=_same_genome))
+
+
+def _generator(ss: np.random.SeedSequence) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(ss))
+
+
+def initial_population(objective, size: int, root: np.random.SeedSequence) -> np.ndarray:
+    """``size`` random genomes from the objective's init distributions (key (0,))."""
+    rng = _generator(child(root, 0))
+    pop = np.array([objective.random(rng) for _ in range(size)], dtype=np.float64)
+    return clip_to_bounds(pop, objective.lows, objective.highs)
+
+
+def generation_tasks(root: np.random.SeedSequence, g: int, genomes: np.ndarray,
+                     evaluations: int) -> list[tuple]:
+    """Evaluation tasks of generation g: (genome, shared seeds, own seeds) per individual."""
+    shared = [child(root, 2, g, e) for e in range(evaluations)]
+    return [(genomes[i], shared, [child(root, 3, g, i, e) for e in range(evaluations)])
+            for i in range(len(genomes))]
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised in the main thread when SIGINT or SIGTERM arrives (``signum`` says which)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class SignalGuard:
+    """Turn SIGINT/SIGTERM into :class:`Interrupted`, except inside :meth:`deferred`.
+
+    Installed only in the main thread (signal handlers cannot be set
+    elsewhere); the previous handlers are restored on exit.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled and threading.current_thread() is threading.main_thread()
+        self._previous: dict[int, Any] = {}
+        self._depth = 0
+        self.pending: int | None = None
+
+    def _handle(self, signum, frame) -> None:
+        if self._depth > 0:
+            self.pending = signum
+            return
+        raise Interrupted(signum)
+
+    def __enter__(self) -> "SignalGuard":
+        if self.enabled:
+            for s in self.SIGNALS:
+                self._previous[s] = signal.signal(s, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, h in self._previous.items():
+            signal.signal(s, h)
+        self._previous.clear()
+
+    @contextlib.contextmanager
+    def deferred(self):
+        """A critical section: signals arriving inside take effect at its end."""
+        self._depth += 1
+        try:
+            yield
+        finally:
+            self._depth -= 1
+        if self._depth == 0 and self.pending is not None:
+            signum, self.pending = self.pending, None
+            raise Interrupted(signum)
+
+
+def commit_generation(state: GAState, genomes: np.ndarray, scores: np.ndarray,
+                      origin: np.ndarray, parents: np.ndarray, stats: tools.Statistics,
+                      timing: dict[str, float]) -> None:
+    """Append an evaluated generation to ``state`` (logbook, hall of fame, history)."""
+    g = state.generation
+    state.genomes.append(np.asarray(genomes, dtype=np.float64))
+    state.scores.append(np.asarray(scores, dtype=np.float64))
+    state.origin.append(np.asarray(origin, dtype=np.int8))
+    state.parents.append(np.asarray(parents, dtype=np.int64))
+    fit = state.fitness()
+    pop = [Individual(genomes[i], fit[i], g, i) for i in range(len(fit))]
+    state.hof.update(pop)
+    best = state.best_index()
+    record = stats.compile(pop)
+    state.logbook.record(gen=g, nevals=int(scores.size), **record, best=best,
+                         best_se=float(standard_error(scores[best])[0]))
+    state.timings.append(dict(timing))
+
+
+def run_generations(objective, ga: GASettings, state: GAState, evaluator: Evaluator,
+                    guard: SignalGuard, on_generation: Callable[[GAState], None] | None = None,
+                    report: Callable[[GAState], None] | None = None) -> None:
+    """Evaluate generations until ``ga.generations`` are done (``state`` grows in place).
+
+    ``on_generation(state)`` runs inside the commit section after each
+    generation (the run directory writes its files and checkpoint there);
+    ``report(state)`` afterwards (progress output).
+    """
+    root = as_seed_sequence(state.seed)
+    stats = make_statistics()
+    while state.generation < ga.generations:
+        t0 = time.perf_counter()
+        g = state.generation
+        if g == 0:
+            genomes = initial_population(objective, ga.population, root)
+            origin = np.full(ga.population, ORIGIN_INITIAL, dtype=np.int8)
+            parents = np.full((ga.population, 2), -1, dtype=np.int64)
+        else:
+            genomes, origin, parents = vary(state.genomes[-1], state.fitness(), ga,
+                                            objective.lows, objective.highs,
+                                            _generator(child(root, 1, g)))
+        tasks = generation_tasks(root, g, genomes, ga.evaluations)
+        t1 = time.perf_counter()
+        scores = np.array(evaluator.evaluate(objective, tasks), dtype=np.float64)
+        t2 = time.perf_counter()
+        with guard.deferred():
+            commit_generation(state, genomes, scores, origin, parents, stats, {
+                "eval_s": t2 - t1,
+                "evals_per_s": scores.size / (t2 - t1) if t2 > t1 else float("nan"),
+                "overhead_fraction": evaluator.last_stats.overhead_fraction,
+            })
+            if on_generation is not None:
+                on_generation(state)
+            t3 = time.perf_counter()
+            # Everything but evaluation: variation, seeds, statistics, files.
+            state.timings[-1]["loop_s"] = (t1 - t0) + (t3 - t2)
+            state.timings[-1]["wall_s"] = t3 - t0
+        if report is not None:
+            report(state)
+
+
+def _chunked_tasks(genome: np.ndarray, shared: list, own: list, size: int) -> list[tuple]:
+    return [(genome, shared[a:a + size], own[a:a + size]) for a in range(0, len(shared), size)]
+
+
+def _round_scores(evaluator: Evaluator, objective, genomes: list[np.ndarray], shared: list,
+                  own: list, piece: int) -> list[np.ndarray]:
+    tasks, owner = [], []
+    for k, gen in enumerate(genomes):
+        t = _chunked_tasks(gen, shared, own, piece)
+        tasks += t
+        owner += [k] * len(t)
+    out = evaluator.evaluate(objective, tasks)
+    return [np.concatenate([s for s, o in zip(out, owner) if o == k]) for k in range(len(genomes))]
+
+
+def _summary(scores: np.ndarray) -> dict[str, Any]:
+    n = int(scores.size)
+    se = float(np.std(scores, ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
+    return {"mean": float(np.mean(scores)), "se": se, "n": n}
+
+
+def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluator) -> dict:
+    """Choose the final best and measure it and the mean genome on fresh seeds.
+
+    Returns (and stores in ``state.post``) a dict with the candidates and
+    their selection-round scores, the best and mean genomes and their
+    report-round scores. See the module docstring for the seeds.
+    """
+    root = as_seed_sequence(state.seed)
+    n = 1 if objective.deterministic else ga.post_evaluations
+    piece = max(1, ga.evaluations)
+    last = state.generation - 1
+    fit = state.fitness()
+    cands: list[dict[str, Any]] = [
+        {"genome": h.genome.copy(), "generation": h.generation, "individual": h.index,
+         "ga_fitness": h.fitness.values[0], "source": f"hall_of_fame[{k}]"}
+        for k, h in enumerate(state.hof)]
+    bi = state.best_index()
+    if not any(np.array_equal(c["genome"], state.genomes[-1][bi]) for c in cands):
+        cands.append({"genome": state.genomes[-1][bi].copy(), "generation": last,
+                      "individual": bi, "ga_fitness": float(fit[bi]),
+                      "source": "final generation's best"})
+    sel_shared = [child(root, 4, 0, j) for j in range(n)]
+    sel_own = [child(root, 4, 1, j) for j in range(n)]
+    sel = _round_scores(evaluator, objective, [c["genome"] for c in cands], sel_shared,
+                        sel_own, piece)
+    for c, s in zip(cands, sel):
+        c["scores"] = s
+        c["post"] = _summary(s)
+    chosen = int(np.argmax([c["post"]["mean"] for c in cands]))
+    mean_genome = clip_to_bounds(state.genomes[-1].mean(axis=0), objective.lows,
+                                 objective.highs)
+    rep_shared = [child(root, 5, 0, j) for j in range(n)]
+    rep_own = [child(root, 5, 1, j) for j in range(n)]
+    best_scores, mean_scores = _round_scores(
+        evaluator, objective, [cands[chosen]["genome"], mean_genome], rep_shared, rep_own, piece)
+    state.post = {
+        "candidates": cands,
+        "chosen": chosen,
+        "best": {"genome": cands[chosen]["genome"], "scores": best_scores,
+                 "fitness": _summary(best_scores)},
+        "mean": {"genome": mean_genome, "scores": mean_scores,
+                 "fitness": _summary(mean_scores)},
+        "generations": state.generation,
+    }
+    return state.post
+
+
+@dataclass
+class EvolutionResult:
+    """What :func:`evolve` returns."""
+
+    state: GAState
+    interrupted: int | None = None  # signal number, if stopped by one
+    run_dir: Path | None = None
+
+    @property
+    def finished(self) -> bool:
+        return self.state.finished
+
+    @property
+    def logbook(self) -> tools.Logbook:
+        return self.state.logbook
+
+    @property
+    def best_genome(self) -> np.ndarray:
+        """The post-evaluated best (or, if unfinished, the last generation's best)."""
+        if self.state.post is not None:
+            return self.state.post["best"]["genome"]
+        return self.state.genomes[-1][self.state.best_index()]
+
+    @property
+    def best_fitness(self) -> dict[str, Any] | None:
+        return None if self.state.post is None else self.state.post["best"]["fitness"]
+
+    @property
+    def mean_genome(self) -> np.ndarray | None:
+        return None if self.state.post is None else self.state.post["mean"]["genome"]
+
+
+class _Progress:
+    """A tqdm bar over generations, or one line per generation on ``stream``."""
+
+    def __init__(self, ga: GASettings, state: GAState, enabled: bool | None, stream,
+                 label: str):
+        from tqdm.auto import tqdm
+
+        self.total = ga.generations
+        self.stream = stream
+        self.bar = tqdm(total=ga.generations, initial=state.generation, desc=label,
+                        unit="gen", disable=None if enabled is None else not enabled,
+                        file=stream, dynamic_ncols=True)
+        self.lines = self.bar.disable
+
+    def __call__(self, state: GAState) -> None:
+        rec = state.logbook[-1]
+        t = state.timings[-1]
+        if self.lines:
+            print(f"generation {state.generation}/{self.total}: best {rec['max']:.4g} "
+                  f"mean {rec['avg']:.4g} ({t['evals_per_s']:.0f} evaluations/s)",
+                  file=self.stream, flush=True)
+        else:
+            self.bar.set_postfix(best=f"{rec['max']:.4g}", mean=f"{rec['avg']:.4g}",
+                                 evals_s=f"{t['evals_per_s']:.0f}", refresh=False)
+            self.bar.update(state.generation - self.bar.n)
+
+    def note(self, text: str) -> None:
+        if self.lines:
+            print(text, file=self.stream, flush=True)
+        else:
+            self.bar.write(text, file=self.stream)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = None,
+           jobs: int = 1, backend: str = "loky", scheduler: str | None = None,
+           run_dir=None, resume: bool = False, progress: bool | None = None,
+           stream=None, handle_signals: bool = True) -> EvolutionResult:
+    """Run (or resume) a GA on ``objective``; return its state and outcome.
+
+    Args:
+        objective: an :class:`evolve.objective.Objective`.
+        ga: the GA settings (e.g. ``ga_preset("default").replace(population=20)``).
+        seed: root seed (non-negative int or SeedSequence).
+        evaluator: an open :class:`Evaluator`; if None one is opened from
+            ``backend``, ``jobs`` and ``scheduler`` and closed at the end.
+        run_dir: a directory to write the run into (created; it must not
+            hold anything yet) or, with ``resume``, an existing run to
+            continue. None: keep everything in memory.
+        progress: tqdm bar (True), one line per generation (False), or
+            auto (None: a bar on a terminal).
+        stream: where progress goes (default stderr).
+        handle_signals: turn SIGINT/SIGTERM into a clean stop.
+
+    The result is identical whatever the evaluator, and a resumed run ends
+    exactly where an uninterrupted one would.
+    """
+    from evolve import rundir as rd
+
+    root = as_seed_sequence(seed)
+    directory = None
+    if run_dir is not None:
+        directory = rd.RunDirectory(run_dir)
+        if resume:
+            state = directory.load_for_resume(objective, ga, int(root.entropy))
+        else:
+            directory.check_new()
+            state = None
+    elif resume:
+        raise ValueError("resume needs a run_dir")
+    else:
+        state = None
+    own_evaluator = evaluator is None
+    stream = sys.stderr if stream is None else stream
+    with contextlib.ExitStack() as stack:
+        guard = stack.enter_context(SignalGuard(handle_signals))
+        if own_evaluator:
+            evaluator = stack.enter_context(Evaluator(backend=backend, jobs=jobs,
+                                                      scheduler=scheduler))
+        if state is None:
+            state = new_state(objective, ga, root)
+            if directory is not None:
+                directory.create(objective, ga, state)
+        elif directory is not None:
+            directory.update_settings(ga)
+        bar = _Progress(ga, state, progress, stream, label=f"evolve {objective.name}")
+        stack.callback(bar.close)
+        writer = (lambda st: directory.save(st, objective, ga)) if directory else None
+        try:
+            if state.finished and state.post["generations"] == ga.generations:
+                return EvolutionResult(state, None, directory.path if directory else None)
+            state.post = None
+            run_generations(objective, ga, state, evaluator, guard, on_generation=writer,
+                            report=bar)
+            n = 1 if objective.deterministic else ga.post_evaluations
+            bar.note(f"post-evaluating up to {len(state.hof) + 1} candidates and the mean "
+                     f"genome on {n} fresh seed{'s' if n > 1 else ''} each")
+            post_evaluate(objective, ga, state, evaluator)
+            with guard.deferred():
+                if directory is not None:
+                    directory.save(state, objective, ga)
+        except Interrupted as exc:
+            done = state.generation
+            bar.note(f"interrupted by signal {exc.signum}: {done} complete generation"
+                     f"{'s' if done != 1 else ''} kept"
+                     + (f" in {directory.path}; continue with --resume {directory.path}"
+                        if directory else ""))
+            return EvolutionResult(state, exc.signum, directory.path if directory else None)
+    return EvolutionResult(state, None, directory.path if directory else None)
