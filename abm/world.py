@@ -18,6 +18,7 @@ import numpy as np
 from abm.config import Config
 from abm.kernels.foraging import edge_target
 from abm.kernels.state import (
+    C_REPORTS_LEFT,
     DEPARTING,
     DR_X,
     DR_Y,
@@ -262,6 +263,7 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
         layout=layout, roundel_piles=piles, decision_seeds=seeds,
         seed_entropy=int(root.entropy), seed_spawn_key=tuple(root.spawn_key),
     )
+    world.counters[C_REPORTS_LEFT] = len(piles) * s.max_reports
     for r in range(nrob):
         rs[r, R_TX], rs[r, R_TY] = edge_target(s, world.wrng)
     return world

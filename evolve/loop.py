@@ -516,8 +516,10 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
             state = new_state(objective, ga, root)
             if directory is not None:
                 directory.create(objective, ga, state)
-        elif directory is not None:
-            directory.update_settings(ga)
+        else:
+            state.ga = ga.as_dict()  # only the stopping rule may differ (checked)
+            if directory is not None:
+                directory.update_settings(ga, state)
         bar = _Progress(ga, state, progress, stream, label=f"evolve {objective.name}")
         stack.callback(bar.close)
         writer = (lambda st: directory.save(st, objective, ga)) if directory else None

@@ -35,6 +35,7 @@ from abm.kernels.state import (
     C_DELIVERIES,
     C_LOG,
     C_PHEROMONES,
+    C_REPORTS_LEFT,
     D_ROBOT,
     D_TAG,
     D_TICK,
@@ -501,6 +502,7 @@ def drone_look(s, dstate, roundels, reports, bstart, bitems, scratch,
             add_pheromone(ph, phw, plog, counters, wx, wy, s.waypoint_weight, 0, tick,
                           SOURCE_DRONE)
             reports[k] += 1
+            counters[C_REPORTS_LEFT] -= 1
 
 
 # ----------------------------------------------------------------- run ---
@@ -518,8 +520,9 @@ def run_foraging(s, params, rs, rf, rrng, grid, ph, phw, plog, counters, deliv,
     for tick in range(s.ticks):
         if s.drone_on:
             move_drone(s, path, seg_len, dstate)
-            drone_look(s, dstate, roundels, reports, bstart, bitems, scratch,
-                       ph, phw, plog, counters, tick, wrng)
+            if counters[C_REPORTS_LEFT] > 0:  # every roundel reported: nothing left to see
+                drone_look(s, dstate, roundels, reports, bstart, bitems, scratch,
+                           ph, phw, plog, counters, tick, wrng)
         for r in range(nrob):
             if rs[r, R_DELAY] > 0:
                 rs[r, R_DELAY] -= 1

@@ -67,7 +67,8 @@ N_DELIVERY_COLS = 3
 C_PHEROMONES = 0  # live pheromones
 C_LOG = 1  # lay events logged
 C_DELIVERIES = 2
-N_COUNTERS = 3
+C_REPORTS_LEFT = 3  # drone waypoints still possible (roundels x max_reports, minus those laid)
+N_COUNTERS = 4
 
 # Drone kinematic state, float64[N_DRONE_COLS].
 DR_X = 0  # cells

@@ -1,0 +1,143 @@
+"""Benchmarks of the foraging kernel (issue 2): throughput, speed-up over the
+plain-Python reference, scaling with robots and tags, compile and start-up.
+
+Timings are medians over seeds of the kernel alone (the world is built
+before the clock starts); one core, no trace. Run with ``make bench``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from abm.config import load_config  # noqa: E402
+from abm.kernels.foraging import run_foraging  # noqa: E402
+from abm.reference import run_reference  # noqa: E402
+from abm.simulate import warm_kernels  # noqa: E402
+from abm.world import build_world  # noqa: E402
+
+TARGETS = {
+    "iant_sim_robot_ticks_per_s": 5e6,
+    "reference_speedup": 200.0,
+    "tag_scaling_max_over_min": 1.5,
+}
+
+
+def kernel_seconds(cfg, seeds) -> list[float]:
+    out = []
+    for seed in seeds:
+        w = build_world(cfg, seed)
+        t = time.perf_counter()
+        run_foraging(*w.kernel_args())
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def robot_ticks(cfg) -> int:
+    return round(cfg["duration_s"] / cfg["tick_s"]) * cfg["robots.count"]
+
+
+def throughput(cfg, seeds=range(20)) -> float:
+    """Robot-ticks per second of the kernel (median over seeds)."""
+    return robot_ticks(cfg) / float(np.median(kernel_seconds(cfg, seeds)))
+
+
+def reference_speedup(cfg, seeds=range(5)) -> dict:
+    """Kernel vs reference on the same worlds (both without traces; medians)."""
+    tk = float(np.median(kernel_seconds(cfg, seeds)))
+    tr = []
+    for seed in seeds:
+        w = build_world(cfg, seed)
+        t = time.perf_counter()
+        run_reference(w, record_trace=False)
+        tr.append(time.perf_counter() - t)
+    tr = float(np.median(tr))
+    n = robot_ticks(cfg)
+    return {"kernel_robot_ticks_per_s": n / tk, "reference_robot_ticks_per_s": n / tr,
+            "speedup": tr / tk}
+
+
+def scaling(key: str, values, base: str = "iant-sim", extra=None) -> dict:
+    """Nanoseconds per robot-tick as one field grows."""
+    out = {}
+    for v in values:
+        over = {key: v, **(extra(v) if extra else {})}
+        cfg = load_config(base, over)
+        sec = float(np.median(kernel_seconds(cfg, range(7))))
+        out[str(v)] = 1e9 * sec / robot_ticks(cfg)
+    return out
+
+
+def startup() -> dict:
+    """Seconds to import and compile the kernels in a new process: with an
+    empty numba cache (first call) and with the cache it left (start-up)."""
+    code = ("import time; t = time.perf_counter(); from abm.simulate import warm_kernels; "
+            "warm_kernels(); print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+        first = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
+        cached = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
+    return {"first_call_compile_s": first, "cached_startup_s": cached}
+
+
+def run() -> dict:
+    warm_kernels()
+    testbed = load_config("testbed")
+    iant = load_config("iant-sim")
+    res: dict = {
+        "testbed_robot_ticks_per_s": throughput(testbed),
+        "iant_sim_robot_ticks_per_s": throughput(iant),
+        "cpfa_argos_robot_ticks_per_s": throughput(load_config("cpfa-argos")),
+        "reference_testbed": reference_speedup(testbed),
+        "reference_iant_sim": reference_speedup(iant),
+        "ns_per_robot_tick_vs_robots": scaling("robots.count", [2, 6, 24, 96, 384]),
+        # random layout: any tag count fits the 90 x 90 arena (power law needs multiples of 64)
+        "ns_per_robot_tick_vs_tags": scaling(
+            "tags.count", [32, 128, 512, 2048, 4096], extra=lambda v: {"tags.layout": "random"}),
+    }
+    res.update(startup())
+    tags = list(res["ns_per_robot_tick_vs_tags"].values())
+    robots = list(res["ns_per_robot_tick_vs_robots"].values())
+    res["tag_scaling_max_over_min"] = max(tags) / min(tags)
+    res["robot_scaling_max_over_min"] = max(robots) / min(robots)
+    res["reference_speedup"] = res["reference_iant_sim"]["speedup"]
+    res["targets"] = {k: {"target": t, "measured": res[k],
+                          "met": res[k] <= t if k.endswith("max_over_min") else res[k] >= t}
+                      for k, t in TARGETS.items()}
+    return res
+
+
+def format_table(res: dict) -> str:
+    lines = ["foraging kernel (one core)",
+             f"  testbed      {res['testbed_robot_ticks_per_s']:.3g} robot-ticks/s",
+             f"  iant-sim     {res['iant_sim_robot_ticks_per_s']:.3g} robot-ticks/s",
+             f"  cpfa-argos   {res['cpfa_argos_robot_ticks_per_s']:.3g} robot-ticks/s"]
+    for name in ("testbed", "iant_sim"):
+        r = res[f"reference_{name}"]
+        lines.append(f"  vs reference ({name}): {r['speedup']:.0f}x "
+                     f"(reference {r['reference_robot_ticks_per_s']:.3g} robot-ticks/s)")
+    lines.append("  ns per robot-tick vs robots: " + ", ".join(
+        f"{k}: {v:.0f}" for k, v in res["ns_per_robot_tick_vs_robots"].items()))
+    lines.append("  ns per robot-tick vs tags:   " + ", ".join(
+        f"{k}: {v:.0f}" for k, v in res["ns_per_robot_tick_vs_tags"].items())
+        + f"  (max/min {res['tag_scaling_max_over_min']:.2f})")
+    lines.append(f"  first-call compile {res['first_call_compile_s']:.1f} s, "
+                 f"cached start-up {res['cached_startup_s']:.1f} s")
+    for k, t in res["targets"].items():
+        lines.append(f"  target {k}: {t['target']:g} -> {t['measured']:.3g} "
+                     f"{'met' if t['met'] else 'NOT met'}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(format_table(run()))

@@ -1,0 +1,367 @@
+"""The run directory of a GA (DESIGN.md section 7): what it holds, written atomically.
+
+======================== =====================================================
+``config.toml``          the resolved world config (``Config.to_toml()``;
+                         ``heteroswarm simulate config.toml`` reruns the world)
+``ga.toml``              root seed, GA settings and the objective's identity
+``checkpoint.pkl``       the whole GA state after the last complete generation
+``generations.parquet``  one row per generation from the Logbook (fitness
+                         avg/std/min/max, best individual and its SE) plus
+                         timings (the only columns that vary between runs)
+``evaluations.parquet``  one row per evaluated individual: generation,
+                         individual, origin, parents, fitness and its SE, each
+                         evaluation's score, the genome
+``best_parameters.csv``  iAnt-Sim's layout (facts 1.7, 2.7): one row per
+                         generation, the schema's parameters in order, then
+                         ``tagsCollected`` (iant13) or ``fitness`` (cpfa7): the
+                         generation's fittest individual and its fitness
+``mean_parameters.csv``  the same for the per-gene population mean, with the
+                         population's mean fitness
+``post_evaluations.parquet`` the final post-evaluation scores, one row per run
+``best.json``            the best genome with its post-evaluated fitness, the
+                         mean genome, and provenance (written when finished)
+======================== =====================================================
+
+Every file is replaced atomically (temp file, then rename). After each
+generation the data files are written first and the checkpoint last, so a
+crash at any point leaves a checkpoint that matches or trails the files,
+and resuming rewrites them identically.
+
+``checkpoint.pkl`` is a Python pickle: open only run directories you trust.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import pickle
+import tomllib
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from abm.config import dump_toml
+from abm.errors import ConfigError
+from abm.io import atomic_path, atomic_write_text
+from evolve.operators import ORIGIN_NAMES
+from evolve.presets import GASettings
+
+__all__ = ["RunDirectory", "FILES", "generations_frame", "evaluations_frame",
+           "parameter_rows_csv"]
+
+CONFIG = "config.toml"
+GA = "ga.toml"
+CHECKPOINT = "checkpoint.pkl"
+GENERATIONS = "generations.parquet"
+EVALUATIONS = "evaluations.parquet"
+BEST_CSV = "best_parameters.csv"
+MEAN_CSV = "mean_parameters.csv"
+POST = "post_evaluations.parquet"
+BEST_JSON = "best.json"
+FILES = (CONFIG, GA, CHECKPOINT, GENERATIONS, EVALUATIONS, BEST_CSV, MEAN_CSV, POST, BEST_JSON)
+
+#: Columns of generations.parquet that hold timings (differ between identical runs).
+TIMING_COLUMNS = ("wall_s", "eval_s", "loop_s", "evals_per_s", "overhead_fraction")
+
+
+def _versions() -> dict[str, str | None]:
+    out = {}
+    for pkg in ("heteroswarm", "numpy", "numba", "pandas", "pyarrow", "deap", "joblib"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def provenance(objective, state) -> dict[str, Any]:
+    """Seed, config hash, versions (and the config itself for a foraging world)."""
+    config = getattr(objective, "config", None)
+    if config is not None:
+        from abm.simulate import provenance as world_provenance
+
+        prov = world_provenance(config, state.seed)
+    else:
+        import platform
+
+        prov = {"seed": state.seed, "config_hash": None, "python": platform.python_version()}
+    prov["versions"] = _versions()
+    prov["objective"] = state.objective
+    prov["seed_keys"] = ("abm.rng.child(SeedSequence(seed), *key): (0,) initial population; "
+                         "(1, g) variation of generation g; (2, g, e) shared layout of "
+                         "evaluation e; (3, g, i, e) run of individual i; (4, r, j) "
+                         "post-evaluation selection round; (5, r, j) report round "
+                         "(r = 0 shared, 1 own)")
+    return prov
+
+
+# ----------------------------------------------------------------- frames --
+def generations_frame(state) -> pd.DataFrame:
+    """One row per generation: Logbook fields, then timings."""
+    rows = []
+    for rec, t in zip(state.logbook, state.timings):
+        rows.append({
+            "generation": int(rec["gen"]),
+            "evaluations": int(rec["nevals"]),
+            "fitness_avg": rec["avg"],
+            "fitness_std": rec["std"],
+            "fitness_min": rec["min"],
+            "fitness_max": rec["max"],
+            "best_individual": int(rec["best"]),
+            "best_se": rec["best_se"],
+            **{k: float(t.get(k, np.nan)) for k in TIMING_COLUMNS},
+        })
+    return pd.DataFrame(rows)
+
+
+def evaluations_frame(state) -> pd.DataFrame:
+    """One row per evaluated individual (all generations)."""
+    frames = []
+    names = list(state.names)
+    for g, (gen, sc, org, par) in enumerate(zip(state.genomes, state.scores, state.origin,
+                                                 state.parents)):
+        p, e = sc.shape
+        d: dict[str, Any] = {
+            "generation": np.full(p, g, dtype=np.int64),
+            "individual": np.arange(p, dtype=np.int64),
+            "origin": pd.Categorical.from_codes(org.astype(np.int64), categories=ORIGIN_NAMES),
+            "parent0": par[:, 0],
+            "parent1": par[:, 1],
+            "fitness": sc.mean(axis=1),
+            "fitness_se": (np.std(sc, axis=1, ddof=1) / np.sqrt(e)) if e > 1
+            else np.full(p, np.nan),
+        }
+        for k in range(e):
+            d[f"score_{k}"] = sc[:, k]
+        for j, n in enumerate(names):
+            d[n] = gen[:, j]
+        frames.append(pd.DataFrame(d))
+    if not frames:
+        return pd.DataFrame(columns=["generation", "individual", "origin", "parent0", "parent1",
+                                     "fitness", "fitness_se", *names])
+    return pd.concat(frames, ignore_index=True)
+
+
+def parameter_rows_csv(names, genomes: np.ndarray, fitness: np.ndarray, column: str) -> str:
+    """iAnt-Sim's parameter CSV: header of names and ``column``, one row per generation."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*names, column])
+    for gen, f in zip(genomes, fitness):
+        w.writerow([repr(float(v)) for v in gen] + [repr(float(f))])
+    return buf.getvalue()
+
+
+def post_frame(post: dict) -> pd.DataFrame:
+    frames = []
+    for k, c in enumerate(post["candidates"]):
+        frames.append(pd.DataFrame({"round": "selection", "genome": f"candidate {k}",
+                                    "source": c["source"], "evaluation": np.arange(c["scores"].size),
+                                    "score": c["scores"]}))
+    for role in ("best", "mean"):
+        s = post[role]["scores"]
+        frames.append(pd.DataFrame({"round": "report", "genome": role,
+                                    "source": "post-evaluated best" if role == "best"
+                                    else "per-gene mean of the final population",
+                                    "evaluation": np.arange(s.size), "score": s}))
+    return pd.concat(frames, ignore_index=True)
+
+
+# -------------------------------------------------------- the directory --
+class RunDirectory:
+    """A run directory at ``path`` (see the module docstring for its files)."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+    def is_run(self) -> bool:
+        return self.file(CHECKPOINT).is_file() and self.file(GA).is_file()
+
+    # ------------------------------------------------------ creation --
+    def check_new(self) -> None:
+        """Refuse a path that holds anything (a file, or a non-empty directory)."""
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"out = {str(p)!r} is a file; expected a new or empty directory")
+        if p.is_dir() and any(p.iterdir()):
+            hint = (f"continue it with --resume {p}" if self.is_run()
+                    else "choose a new directory")
+            raise ConfigError(f"out = {str(p)!r} already exists and is not empty; {hint}")
+
+    def create(self, objective, ga: GASettings, state) -> None:
+        """Write the static files and an empty checkpoint into a new directory."""
+        self.check_new()
+        self.path.mkdir(parents=True, exist_ok=True)
+        config = getattr(objective, "config", None)
+        if config is not None:
+            atomic_write_text(self.file(CONFIG),
+                              f"# resolved world config of a heteroswarm evolve run "
+                              f"(config_hash = {config.config_hash()})\n" + config.to_toml())
+        self._write_ga(ga, state)
+        self._write_checkpoint(state)
+
+    def _write_ga(self, ga: GASettings, state) -> None:
+        doc = {"seed": state.seed, "ga": ga.as_dict(),
+               "objective": {k: v for k, v in state.objective.items() if v is not None}}
+        atomic_write_text(self.file(GA), "# GA settings of a heteroswarm evolve run\n"
+                          + dump_toml(doc))
+
+    def update_settings(self, ga: GASettings, state) -> None:
+        """Record a changed stopping rule (``generations``) of a resumed run."""
+        if self.read_settings()[0].generations != ga.generations:
+            self._write_ga(ga, state)
+
+    # ------------------------------------------------------- reading --
+    def _require_run(self) -> None:
+        p = self.path
+        if not p.exists():
+            raise ConfigError(f"resume = {str(p)!r}: no such directory")
+        if not p.is_dir():
+            raise ConfigError(f"resume = {str(p)!r} is a file; expected a run directory")
+        if not self.is_run():
+            raise ConfigError(f"resume = {str(p)!r} is not a run directory "
+                              f"(expected {CHECKPOINT} and {GA} from heteroswarm evolve)")
+
+    def read_settings(self) -> tuple[GASettings, int, dict[str, Any]]:
+        """(GA settings, root seed, objective identity) from ``ga.toml``."""
+        self._require_run()
+        try:
+            with open(self.file(GA), "rb") as fh:
+                doc = tomllib.load(fh)
+            return GASettings(**doc["ga"]), int(doc["seed"]), dict(doc["objective"])
+        except (OSError, tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ConfigError(f"resume = {str(self.path)!r}: cannot read {GA} ({msg})") from None
+
+    def load_config(self):
+        """The run's world config (``config.toml``)."""
+        from abm.config import load_config
+
+        self._require_run()
+        if not self.file(CONFIG).is_file():
+            raise ConfigError(f"resume = {str(self.path)!r} has no {CONFIG} (not a foraging run)")
+        return load_config(self.file(CONFIG))
+
+    def load_checkpoint(self):
+        """The pickled GA state, or a one-line ConfigError."""
+        from evolve.loop import CHECKPOINT_VERSION, GAState
+
+        self._require_run()
+        try:
+            with open(self.file(CHECKPOINT), "rb") as fh:
+                state = pickle.load(fh)
+        except Exception as exc:  # any unpickling failure means a damaged file
+            raise ConfigError(f"resume = {str(self.path)!r}: cannot read {CHECKPOINT} "
+                              f"({type(exc).__name__})") from None
+        if not isinstance(state, GAState) or state.version != CHECKPOINT_VERSION:
+            raise ConfigError(f"resume = {str(self.path)!r}: {CHECKPOINT} is not a checkpoint "
+                              f"of this version ({CHECKPOINT_VERSION})")
+        return state
+
+    def load_for_resume(self, objective, ga: GASettings, seed: int):
+        """The checkpoint, after checking that it belongs to this objective, GA and seed.
+
+        Reads only; any mismatch is a one-line ConfigError naming what differs.
+        """
+        state = self.load_checkpoint()
+        where = f"resume = {str(self.path)!r}"
+        ident = objective.identity()
+        if state.objective != ident:
+            keys = sorted(set(state.objective) | set(ident))
+            diff = next(k for k in keys if state.objective.get(k) != ident.get(k))
+            raise ConfigError(f"{where}: the run's {diff} is {state.objective.get(diff)!r} but "
+                              f"the given config has {ident.get(diff)!r}; resume with the "
+                              "run's own config (omit the preset)")
+        if state.seed != int(seed):
+            raise ConfigError(f"{where}: the run's seed is {state.seed}, not {seed}")
+        old = GASettings(**state.ga).result_fields()
+        new = ga.result_fields()
+        for k in old:
+            if old[k] != new[k]:
+                raise ConfigError(f"{where}: the run has {k} = {old[k]!r}, not {new[k]!r}; "
+                                  "a resumed run keeps its GA settings (only generations may "
+                                  "grow)")
+        if ga.generations < state.generation:
+            raise ConfigError(f"{where}: generations = {ga.generations} is not allowed; the run "
+                              f"already has {state.generation} (expected at least that)")
+        return state
+
+    # ------------------------------------------------------- writing --
+    def _write_checkpoint(self, state) -> None:
+        with atomic_path(self.file(CHECKPOINT)) as tmp:
+            with open(tmp, "wb") as fh:
+                pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+
+    def save(self, state, objective, ga: GASettings) -> None:
+        """Rewrite every data file from ``state``; the checkpoint last."""
+        from abm.simulate import write_parquet
+
+        meta = {"seed": state.seed, "objective": state.objective, "ga": state.ga}
+        write_parquet(generations_frame(state), self.file(GENERATIONS), meta)
+        write_parquet(evaluations_frame(state), self.file(EVALUATIONS), meta)
+        fit = [state.fitness(g) for g in range(state.generation)]
+        best = [int(np.argmax(f)) for f in fit]
+        col = objective.fitness_column
+        atomic_write_text(self.file(BEST_CSV), parameter_rows_csv(
+            state.names, [state.genomes[g][b] for g, b in enumerate(best)],
+            [f[b] for f, b in zip(fit, best)], col))
+        atomic_write_text(self.file(MEAN_CSV), parameter_rows_csv(
+            state.names, [g.mean(axis=0) for g in state.genomes], [f.mean() for f in fit], col))
+        if state.post is not None:
+            write_parquet(post_frame(state.post), self.file(POST), meta)
+            atomic_write_text(self.file(BEST_JSON),
+                              json.dumps(_json_safe(best_document(state, objective)),
+                                         indent=2, allow_nan=False) + "\n")
+        self._write_checkpoint(state)
+
+
+def _json_safe(x):
+    """NaN (an SE of one evaluation) becomes null, so best.json is strict JSON."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def best_document(state, objective) -> dict[str, Any]:
+    """best.json: the contract read by ``abm.config.load_parameter_file`` and the exporters."""
+    post = state.post
+    names = state.names
+    chosen = post["candidates"][post["chosen"]]
+
+    def as_dict(vec):
+        return {n: float(v) for n, v in zip(names, vec)}
+
+    unit = ("tags collected per run" if getattr(objective, "config", None) is not None
+            else "objective score")
+    doc: dict[str, Any] = {}
+    controller = getattr(objective, "controller", None)
+    if controller is not None:
+        doc["controller"] = controller
+    doc.update({
+        "parameters": as_dict(post["best"]["genome"]),
+        "fitness": {**post["best"]["fitness"], "unit": unit,
+                    "seeds": "post-evaluation report round, keys (5, 0|1, j)"},
+        "mean_genome": as_dict(post["mean"]["genome"]),
+        "mean_genome_fitness": {**post["mean"]["fitness"], "unit": unit},
+        "ga_fitness": {"mean": float(chosen["ga_fitness"]), "generation": chosen["generation"],
+                       "individual": chosen["individual"], "n": int(state.ga["evaluations"]),
+                       "note": "in-GA estimate (optimistic: best of noisy estimates)"},
+        "chosen_from": [{"source": c["source"], "generation": c["generation"],
+                         "individual": c["individual"], **c["post"]}
+                        for c in post["candidates"]],
+        "generations": state.generation,
+        "ga": state.ga,
+        "provenance": provenance(objective, state),
+    })
+    return doc
