@@ -32,10 +32,10 @@ from abm.kernels.state import (
     R_CARRY,
     R_NEIGH,
     R_STATE,
-    R_X,
-    R_Y,
     R_TX,
     R_TY,
+    R_X,
+    R_Y,
     Settings,
 )
 from abm.layouts import TagLayout, pile_sizes, place

@@ -114,16 +114,16 @@ def draws_used(fn):
     raise AssertionError("more than 9 draws")
 
 
-def test_each_decision_takes_a_fixed_number_of_draws():
+@pytest.mark.parametrize("rs,params", [(IANT13, IANT), (CPFA7, CPFA)], ids=["iant13", "cpfa7"])
+def test_each_decision_takes_a_fixed_number_of_draws(rs, params):
     """The firmware relies on this: the streams stay in step whatever is decided."""
-    for rs, params in ((IANT13, IANT), (CPFA7, CPFA)):
-        c = rs.id
-        assert draws_used(lambda st: d.lay_pheromone(c, params, st, 0, 2)) == 1
-        assert draws_used(lambda st: d.site_fidelity(c, params, st, 0, 2)) == 1
-        assert draws_used(lambda st: d.follow_pheromone(c, params, st, 0, 2)) == 1
-        assert draws_used(lambda st: d.search_giveup(c, params, st, 0)) == 1
-        assert draws_used(lambda st: d.travel_giveup(c, params, st, 0, 0)) == 1
-        assert draws_used(lambda st: d.travel_giveup(c, params, st, 0, 2)) == 0
-        assert draws_used(lambda st: d.turn_angle(c, params, st, 0, 1, 3)) == 2
-    assert draws_used(lambda st: d.travel_giveup(IANT13.id, IANT, st, 0, 1)) == 1
-    assert draws_used(lambda st: d.travel_giveup(CPFA7.id, CPFA, st, 0, 1)) == 0
+    c = rs.id
+    assert draws_used(lambda st: d.lay_pheromone(c, params, st, 0, 2)) == 1
+    assert draws_used(lambda st: d.site_fidelity(c, params, st, 0, 2)) == 1
+    assert draws_used(lambda st: d.follow_pheromone(c, params, st, 0, 2)) == 1
+    assert draws_used(lambda st: d.search_giveup(c, params, st, 0)) == 1
+    assert draws_used(lambda st: d.travel_giveup(c, params, st, 0, 0)) == 1
+    assert draws_used(lambda st: d.travel_giveup(c, params, st, 0, 2)) == 0
+    assert draws_used(lambda st: d.turn_angle(c, params, st, 0, 1, 3)) == 2
+    # a pheromone follower may still give up travel under iant13, never under cpfa7
+    assert draws_used(lambda st: d.travel_giveup(c, params, st, 0, 1)) == (1 if rs is IANT13 else 0)

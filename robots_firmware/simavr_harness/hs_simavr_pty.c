@@ -305,7 +305,7 @@ int main(int argc, char **argv) {
       status = 2;
       break;
     }
-    if ((i & 255) == 0) {
+    if ((i & 4095) == 0) {
       service();
       if (want_reset) {
         want_reset = 0;

@@ -1,0 +1,184 @@
+"""``heteroswarm evolve``: argument wiring from the command line to :func:`evolve.loop.evolve`.
+
+Thin glue in heteroswarm.cli's conventions: every bad input is a one-line
+ConfigError (exit status 2) raised before any run directory is created or
+touched. ``register(subparsers)`` adds the subcommand to the main parser;
+``main(argv)`` runs it alone (``python -m evolve ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from abm.errors import ConfigError
+
+__all__ = ["register", "cmd_evolve", "main", "default_out"]
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``evolve`` subcommand to ``subparsers`` (of heteroswarm.cli's parser)."""
+    from heteroswarm.cli import _jobs, _seed
+
+    p = subparsers.add_parser(
+        "evolve", help="evolve controller parameters with a GA",
+        description="Evolve the controller's parameters on a world with a GA (DEAP operators, "
+                    "our loop): parallel on all cores or on a Dask/Ray cluster, checkpointed "
+                    "after every generation, resumable; the result is the same whatever the "
+                    "backend and number of workers.")
+    p.add_argument("config", metavar="PRESET_OR_TOML", nargs="?",
+                   help="a preset in data/ (testbed, iant-sim, cpfa-argos) or a TOML file; "
+                        "optional with --resume (the run's own config is used)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a world config field, e.g. --set tags.clusters=[8,8,8,8]")
+    p.add_argument("--ga", metavar="NAME", default=None,
+                   help="GA preset: iant2013 (the original: 100 x 100 x 8, independent "
+                        "assortment, no elitism) or default (uniform crossover, one elite)")
+    p.add_argument("--population", type=_int, metavar="P", help="individuals per generation")
+    p.add_argument("--generations", type=_int, metavar="G",
+                   help="generations, the random initial one included")
+    p.add_argument("--evaluations", type=_int, metavar="E",
+                   help="runs per individual per generation (fitness: their mean)")
+    p.add_argument("--elites", type=_int, metavar="K", help="genomes copied unchanged")
+    p.add_argument("--post-evaluations", dest="post_evaluations", type=_int, metavar="N",
+                   help="runs of the final best and mean genomes on fresh seeds (default 1000)")
+    p.add_argument("--jobs", type=_jobs, default=None, metavar="J",
+                   help="worker processes, -1 for all cores (default -1)")
+    p.add_argument("--backend", default="loky", metavar="loky|dask|ray",
+                   help="loky: local processes (default); dask: a distributed scheduler "
+                        "(--scheduler) or a LocalCluster; ray: Ray's joblib backend")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786) or Ray address")
+    p.add_argument("--seed", type=_seed, default=None, metavar="S", help="root seed (default 0)")
+    p.add_argument("--out", metavar="RUN_DIR",
+                   help="new run directory (default runs/<name>-<ga>-s<seed>-<time>)")
+    p.add_argument("--resume", metavar="RUN_DIR",
+                   help="continue an interrupted (or extend a finished) run")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: on a terminal; otherwise one line "
+                        "per generation)")
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    p.set_defaults(func=cmd_evolve)
+    return p
+
+
+def default_out(config, ga_name: str, seed: int) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{config['name']}-{ga_name}-s{seed}-{stamp}"
+
+
+def _settings(args):
+    """(objective, GA settings, seed, run dir, resume) from the arguments, all validated."""
+    from abm.config import load_config
+    from evolve.objective import ForagingObjective
+    from evolve.parallel import BACKENDS
+    from evolve.presets import ga_preset
+    from evolve.rundir import RunDirectory
+
+    if args.backend not in BACKENDS:
+        raise ConfigError(f"backend = {args.backend!r} is not allowed; expected one of "
+                          + ", ".join(BACKENDS))
+    if args.scheduler is not None and args.backend == "loky":
+        raise ConfigError("--scheduler is only used with --backend dask or ray")
+    if args.scheduler is not None and args.jobs is not None:
+        raise ConfigError("--jobs cannot be combined with --scheduler: the cluster's workers "
+                          "decide the parallelism")
+    given = {k: getattr(args, k) for k in ("population", "generations", "evaluations",
+                                            "elites", "post_evaluations")}
+    if args.resume is not None:
+        if args.out is not None:
+            raise ConfigError("--out cannot be combined with --resume (the run stays where it is)")
+        run = RunDirectory(args.resume)
+        stored_ga, stored_seed, _ = run.read_settings()
+        if args.ga is not None and ga_preset(args.ga).name != stored_ga.name:
+            raise ConfigError(f"resume = {args.resume!r}: the run used --ga {stored_ga.name}, "
+                              f"not {args.ga}")
+        ga = stored_ga.replace(**given)
+        seed = stored_seed if args.seed is None else args.seed
+        if args.config is None:
+            if args.overrides:
+                raise ConfigError("--set needs PRESET_OR_TOML; with --resume alone the run's "
+                                  "own config is used")
+            config = run.load_config()
+        else:
+            config = load_config(args.config, args.overrides)
+        return ForagingObjective(config), ga, seed, run.path, True
+    if args.config is None:
+        raise ConfigError("PRESET_OR_TOML is required (a preset in data/ or a TOML file), "
+                          "unless --resume RUN_DIR is given")
+    config = load_config(args.config, args.overrides)
+    ga = ga_preset(args.ga or "default").replace(**given)
+    seed = 0 if args.seed is None else args.seed
+    out = Path(args.out) if args.out is not None else default_out(config, ga.name, seed)
+    RunDirectory(out).check_new()
+    return ForagingObjective(config), ga, seed, out, False
+
+
+def cmd_evolve(args) -> int:
+    from evolve.loop import evolve
+    from evolve.parallel import Evaluator
+
+    objective, ga, seed, run_dir, resume = _settings(args)
+    jobs = -1 if args.jobs is None else args.jobs
+    if resume:
+        # Validate against the checkpoint before connecting to anything.
+        from evolve.rundir import RunDirectory
+
+        state = RunDirectory(run_dir).load_for_resume(objective, ga, seed)
+        if state.finished and state.post["generations"] == ga.generations:
+            print(f"{run_dir}: already complete ({state.generation} generations); "
+                  "give a larger --generations to extend it")
+            return 0
+    with Evaluator(backend=args.backend, jobs=jobs, scheduler=args.scheduler) as ev:
+        print(f"evolve {objective.name} [{objective.config.config_hash()}]: {ga.name} GA, "
+              f"{ga.population} x {ga.generations} x {ga.evaluations}, seed {seed}, "
+              f"{ev.describe()}; run directory {run_dir}", file=sys.stderr, flush=True)
+        result = evolve(objective, ga, seed, evaluator=ev, run_dir=run_dir, resume=resume,
+                        progress=args.progress)
+    if result.interrupted is not None:
+        return 128 + int(result.interrupted)
+    best, mean = result.state.post["best"], result.state.post["mean"]
+    if args.json:
+        print(json.dumps({"run_dir": str(run_dir), "generations": result.state.generation,
+                          "seed": result.state.seed, "best": best["fitness"],
+                          "mean_genome": mean["fitness"],
+                          "parameters": objective.config.rule_set.as_dict(best["genome"])}))
+    else:
+        unit = "tags per run"
+        print(f"best genome:  {best['fitness']['mean']:.3f} ± {best['fitness']['se']:.3f} "
+              f"{unit} over {best['fitness']['n']} fresh runs\n"
+              f"mean genome:  {mean['fitness']['mean']:.3f} ± {mean['fitness']['se']:.3f} "
+              f"{unit}\nrun directory: {run_dir} (best.json, best_parameters.csv, "
+              "generations.parquet, evaluations.parquet)")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Run ``evolve`` alone, with heteroswarm.cli's error handling (exit 2 on bad input)."""
+    from heteroswarm.cli import EXIT_BAD_INPUT, _Parser
+
+    parser = _Parser(prog="heteroswarm")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    register(sub)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] != "evolve":
+        argv = ["evolve", *argv]
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"heteroswarm: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("heteroswarm: interrupted", file=sys.stderr)
+        return 130
