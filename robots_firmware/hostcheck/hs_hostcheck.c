@@ -11,8 +11,9 @@
  *   parse TEXT       -> status H     hs_parse_f32 (status 0 = ok)
  *   crc BYTESHEX     -> 8 hex digits hs_crc32_update(0, ...)
  *   exp H L | log H L | sqrt H L | div H L H2 L2 -> H L
- *   cossin J         -> Hc Lc Hs Ls  hs_ff_quarter_cos_sin
- *   const I          -> H L          constant I (0 pi, 1 4pi, 2 pi/2, 3 ln2, 4+n 1/n!)
+ *   cos J            -> H L          hs_ff_quarter_cos
+ *   const I          -> H L          constant I (0 pi, 1 4pi, 2 pi/2, 3 ln2/32, 4+n 1/n!
+ *                                    for n = 0..17, 22+m 2^(m/32) for m = 0..31)
  *   params ID H...   -> ok           the active parameter set
  *   seed N           -> ok
  *   normal           -> H L          hs_normal
@@ -92,14 +93,8 @@ int main(void) {
     } else if (!strcmp(arg[0], "div")) {
       hs_ff a = {from_hex(arg[1]), from_hex(arg[2])}, b = {from_hex(arg[3]), from_hex(arg[4])};
       put_ff(hs_ff_div(a, b));
-    } else if (!strcmp(arg[0], "cossin")) {
-      hs_ff c, s;
-      hs_ff_quarter_cos_sin((uint32_t)strtoul(arg[1], NULL, 10), &c, &s);
-      put_hex(c.hi);
-      putchar(' ');
-      put_hex(c.lo);
-      putchar(' ');
-      put_ff(s);
+    } else if (!strcmp(arg[0], "cos")) {
+      put_ff(hs_ff_quarter_cos((uint32_t)strtoul(arg[1], NULL, 10)));
     } else if (!strcmp(arg[0], "const")) {
       put_ff(hs_ff_constant((uint8_t)atoi(arg[1])));
     } else if (!strcmp(arg[0], "params")) {

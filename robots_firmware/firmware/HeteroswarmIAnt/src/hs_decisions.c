@@ -17,15 +17,11 @@ static hs_ff linear_probability(int8_t n, float t, float c) {
   return clip01(hs_ff_add(hs_ff_div(hs_ff_from((float)n), hs_ff_from(t)), hs_ff_from(c)));
 }
 
-/* P(X <= k) for X ~ Poisson(lam); 0 for k < 0. */
+/* P(X <= k) for X ~ Poisson(lam); 0 for k < 0. The kernel sums the terms
+ * lam^i / i! one by one; here Horner with 1/i! constants: the same value. */
 static hs_ff poisson_cdf(int8_t k, float lam) {
   if (k < 0) return hs_ff_from(0.0f);
-  hs_ff term = hs_ff_from(1.0f), total = hs_ff_from(1.0f);
-  for (int8_t i = 1; i <= k; i++) {
-    term = hs_ff_div(hs_ff_mul_f(term, lam), hs_ff_from((float)i));
-    total = hs_ff_add(total, term);
-  }
-  return hs_ff_mul(hs_ff_exp(hs_ff_from(-lam)), total);
+  return hs_ff_mul(hs_ff_exp(hs_ff_from(-lam)), hs_ff_poly_inv_fact(lam, k));
 }
 
 /* u > a, exactly (|a.lo| <= ulp(a.hi) / 2). */

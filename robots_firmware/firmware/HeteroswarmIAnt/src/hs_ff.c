@@ -19,7 +19,6 @@
 const hs_ff hs_ff_pi = {3.14159274e+00f, -8.74227766e-08f};
 const hs_ff hs_ff_four_pi = {1.25663710e+01f, -3.49691106e-07f};
 static const hs_ff HALF_PI = {1.57079637e+00f, -4.37113883e-08f};
-static const hs_ff LN2 = {6.93147182e-01f, -1.90465421e-09f};
 /* 1/n! for n = 0..17 */
 static const hs_ff INV_FACT[18] PROGMEM = {
     {1.0f, 0.0f},
@@ -41,6 +40,27 @@ static const hs_ff INV_FACT[18] PROGMEM = {
     {4.77947726e-14f, 7.62544404e-22f},
     {2.81145736e-15f, -1.04620847e-22f},
 };
+
+/* 2^(m/32) for m = 0..31 */
+static const hs_ff EXP2_32[32] PROGMEM = {
+    {1.00000000e+00f, 0.00000000e+00f}, {1.02189720e+00f, -4.81155986e-08f},
+    {1.04427373e+00f, 4.83347016e-08f}, {1.06714046e+00f, -5.93375198e-08f},
+    {1.09050775e+00f, -1.30775399e-08f}, {1.11438680e+00f, -5.43554002e-08f},
+    {1.13878858e+00f, 5.38622231e-08f}, {1.16372490e+00f, -4.05144149e-08f},
+    {1.18920708e+00f, 3.79763527e-08f}, {1.21524739e+00f, -3.26739489e-08f},
+    {1.24185777e+00f, 4.49683810e-08f}, {1.26905096e+00f, 1.41933332e-09f},
+    {1.29683959e+00f, -4.01899953e-08f}, {1.32523668e+00f, -3.49637332e-08f},
+    {1.35425556e+00f, -1.01233493e-08f}, {1.38390994e+00f, -5.87557736e-08f},
+    {1.41421354e+00f, 2.42032350e-08f}, {1.44518077e+00f, 3.32419994e-08f},
+    {1.47682619e+00f, -4.50089885e-08f}, {1.50916445e+00f, -2.49593732e-08f},
+    {1.54221082e+00f, 8.07090483e-09f}, {1.57598090e+00f, -5.66102543e-08f},
+    {1.61049032e+00f, 9.83621717e-09f}, {1.64575553e+00f, -5.12497209e-08f},
+    {1.68179286e+00f, -2.47553267e-08f}, {1.71861935e+00f, -4.84961760e-08f},
+    {1.75625217e+00f, -9.23577037e-09f}, {1.79470909e+00f, -1.14150449e-08f},
+    {1.83400810e+00f, -1.12392780e-08f}, {1.87416768e+00f, -4.66300563e-08f},
+    {1.91520655e+00f, 9.84532811e-09f}, {1.95714414e+00f, -1.70218044e-08f},
+};
+static const hs_ff LN2_32 = {2.16608495e-02f, -5.95204441e-11f}; /* ln(2) / 32 */
 
 /* 1 / n! */
 static hs_ff inv_fact(int8_t n) {
@@ -147,23 +167,39 @@ hs_ff hs_ff_sqrt(hs_ff a) {
   return fast_two_sum(s, e.hi / (2.0f * s));
 }
 
+hs_ff hs_ff_poly_inv_fact(float x, int8_t k) {
+  /* Horner with the float-float 1/i! */
+  hs_ff p = inv_fact(k);
+  for (int8_t i = k - 1; i >= 0; i--) p = hs_ff_add(hs_ff_mul_f(p, x), inv_fact(i));
+  return p;
+}
+
 hs_ff hs_ff_exp(hs_ff a) {
   if (a.hi < -87.0f) return hs_ff_from(0.0f);
   if (a.hi > 88.0f) return hs_ff_from(INFINITY);
-  /* a = k ln2 + r, |r| <= ln2 / 2; exp(r) = (1 + expm1(r / 256))^256 */
-  float k = floorf(a.hi * 1.44269504f + 0.5f);
-  hs_ff r = hs_ff_sub(a, hs_ff_mul_f(LN2, k));
-  r.hi *= 0.00390625f;
-  r.lo *= 0.00390625f;
-  /* expm1(r) = r (1 + r/2! + ... + r^6/7!), |r| < 1.4e-3 */
-  hs_ff p = inv_fact(7);
-  for (int8_t n = 6; n >= 1; n--) p = hs_ff_add(hs_ff_mul(p, r), inv_fact(n));
-  hs_ff e = hs_ff_mul(p, r);
-  /* (1 + e)^2 = 1 + (2e + e^2): square on expm1 to keep its precision */
-  for (uint8_t i = 0; i < 8; i++) e = hs_ff_add(hs_ff_mul_f(e, 2.0f), hs_ff_mul(e, e));
-  hs_ff y = hs_ff_add(hs_ff_from(1.0f), e);
-  y.hi = ldexpf(y.hi, (int)k);
-  y.lo = ldexpf(y.lo, (int)k);
+  /* a = (32 k + m) ln2/32 + r, |r| <= ln2/64: exp(a) = 2^k 2^(m/32) exp(r) */
+  float nf = floorf(a.hi * 46.1662413f + 0.5f); /* 32 / ln2 */
+  int16_t n = (int16_t)nf;
+  int16_t k = n >> 5; /* floor division: m = n - 32 k in [0, 32) */
+  uint8_t m = (uint8_t)(n & 31);
+  hs_ff r = hs_ff_sub(a, hs_ff_mul_f(LN2_32, nf));
+  /* expm1(r) = r + r^2/2 + r^3 (1/3! + ... + r^4/7!): the last part is
+   * below 2.2e-7, so plain float leaves < 1e-13 there; the first term left
+   * out is < 1e-20 */
+  float x = r.hi, tail = 1.98412701e-04f; /* 1/7! */
+  tail = tail * x + 1.38888892e-03f;
+  tail = tail * x + 8.33333377e-03f;
+  tail = tail * x + 4.16666679e-02f;
+  tail = tail * x + 1.66666672e-01f;
+  hs_ff r2 = hs_ff_mul(r, r);
+  r2.hi *= 0.5f;
+  r2.lo *= 0.5f;
+  hs_ff e = hs_ff_add(r, hs_ff_add(r2, hs_ff_from(tail * x * x * x)));
+  hs_ff t;
+  memcpy_P(&t, &EXP2_32[m], sizeof t);
+  hs_ff y = hs_ff_add(t, hs_ff_mul(t, e));
+  y.hi = ldexpf(y.hi, k);
+  y.lo = ldexpf(y.lo, k);
   return y;
 }
 
@@ -174,27 +210,29 @@ hs_ff hs_ff_log(hs_ff a) {
   return hs_ff_add(hs_ff_from(y0), t);
 }
 
-void hs_ff_quarter_cos_sin(uint32_t j, hs_ff *c, hs_ff *s) {
-  /* beyond pi/4 use the complement: cos(pi/2 - x) = sin(x) */
-  uint8_t swap = j > (1UL << 21);
-  if (swap) j = (1UL << 22) - j;
+hs_ff hs_ff_quarter_cos(uint32_t j) {
+  /* beyond pi/4 use the complement: cos(pi/2 x) = sin(pi/2 (1 - x)) */
+  uint8_t use_sin = j > (1UL << 21);
+  if (use_sin) j = (1UL << 22) - j;
   float x = (float)j * 2.384185791015625e-7f; /* j / 2^22, exact */
   hs_ff th = hs_ff_mul_f(HALF_PI, x);
   hs_ff th2 = hs_ff_mul(th, th);
-  /* |th| <= pi/4: Horner in th^2 on the Taylor series; the first term
-   * left out (th^17 / 17!) is below 1e-16. Coefficient m has sign (-1)^m. */
-  hs_ff ps = signed_coef(15, 7); /* sin(th) / th = sum (-1)^m th^2m / (2m+1)! */
-  for (int8_t m = 6; m >= 0; m--) ps = hs_ff_add(hs_ff_mul(ps, th2), signed_coef(2 * m + 1, m));
-  hs_ff pc = signed_coef(16, 8); /* cos(th) = sum (-1)^m th^2m / (2m)! */
-  for (int8_t m = 7; m >= 0; m--) pc = hs_ff_add(hs_ff_mul(pc, th2), signed_coef(2 * m, m));
-  hs_ff sn = hs_ff_mul(ps, th);
-  if (swap) {
-    *c = sn;
-    *s = pc;
-  } else {
-    *c = pc;
-    *s = sn;
+  /* |th| <= pi/4: Horner in y = th^2 on the Taylor series, coefficient m
+   * with sign (-1)^m. Terms below 1e-4 are summed in plain float (error
+   * < 1e-11), the rest in float-float; the first left out is below 1e-16. */
+  float y = th2.hi;
+  if (use_sin) { /* sin(th) = th sum_m (-1)^m y^m / (2m+1)! */
+    float tail = 0.0f;
+    for (int8_t m = 7; m >= 3; m--) tail = tail * y + signed_coef(2 * m + 1, m).hi;
+    hs_ff p = hs_ff_from(tail);
+    for (int8_t m = 2; m >= 0; m--) p = hs_ff_add(hs_ff_mul(p, th2), signed_coef(2 * m + 1, m));
+    return hs_ff_mul(p, th);
   }
+  float tail = 0.0f; /* cos(th) = sum_m (-1)^m y^m / (2m)! */
+  for (int8_t m = 8; m >= 4; m--) tail = tail * y + signed_coef(2 * m, m).hi;
+  hs_ff p = hs_ff_from(tail);
+  for (int8_t m = 3; m >= 0; m--) p = hs_ff_add(hs_ff_mul(p, th2), signed_coef(2 * m, m));
+  return p;
 }
 
 int8_t hs_ff_cmp(hs_ff a, hs_ff b) {
@@ -215,7 +253,10 @@ hs_ff hs_ff_constant(uint8_t i) {
   if (i == 0) return hs_ff_pi;
   if (i == 1) return hs_ff_four_pi;
   if (i == 2) return HALF_PI;
-  if (i == 3) return LN2;
-  return inv_fact((int8_t)(i - 4));
+  if (i == 3) return LN2_32;
+  if (i < 22) return inv_fact((int8_t)(i - 4));
+  hs_ff t;
+  memcpy_P(&t, &EXP2_32[i - 22], sizeof t);
+  return t;
 }
 #endif

@@ -38,8 +38,10 @@ hs_ff hs_ff_sqrt(hs_ff a);
 hs_ff hs_ff_exp(hs_ff a);
 /* log(a) for a > 0 */
 hs_ff hs_ff_log(hs_ff a);
-/* cos and sin of (pi / 2) j / 2^22 for 0 <= j < 2^22 */
-void hs_ff_quarter_cos_sin(uint32_t j, hs_ff *c, hs_ff *s);
+/* sum_{i=0..k} x^i / i! for 0 <= k <= 17 (the Poisson sums) */
+hs_ff hs_ff_poly_inv_fact(float x, int8_t k);
+/* cos((pi / 2) j / 2^22) for 0 <= j <= 2^22 */
+hs_ff hs_ff_quarter_cos(uint32_t j);
 /* The sign of a - b: -1, 0 or 1 (exact). */
 int8_t hs_ff_cmp(hs_ff a, hs_ff b);
 /* Is the float u below the value a (exactly)? */

@@ -36,10 +36,11 @@ hs_ff hs_normal(hs_pcg32_t *r) {
   float u1 = 1.0f - hs_uniform(r); /* in (0, 1], exact */
   uint32_t k = hs_pcg32_next(r) >> 8;
   uint8_t q = (uint8_t)(k >> 22);
-  hs_ff c, s;
-  hs_ff_quarter_cos_sin(k & 0x3FFFFFUL, &c, &s);
-  hs_ff v = (q == 0) ? c : (q == 1) ? s : (q == 2) ? c : s;
-  if (q == 1 || q == 2) { /* cos(a + pi/2) = -sin(a), cos(a + pi) = -cos(a) */
+  uint32_t j = k & 0x3FFFFFUL;
+  /* cos(a + q pi/2) for a = (pi/2) j/2^22: cos a, -sin a, -cos a, sin a,
+   * with sin a = cos((pi/2) (2^22 - j)/2^22) */
+  hs_ff v = hs_ff_quarter_cos((q & 1) ? (1UL << 22) - j : j);
+  if (q == 1 || q == 2) {
     v.hi = -v.hi;
     v.lo = -v.lo;
   }
