@@ -173,6 +173,8 @@ class GAState:
     hof: tools.HallOfFame | None = None
     timings: list[dict[str, float]] = field(default_factory=list)
     post: dict[str, Any] | None = None
+    #: Where the objective came from (e.g. the config file), for provenance.
+    source: str | None = None
 
     @property
     def generation(self) -> int:
@@ -195,7 +197,8 @@ class GAState:
 def new_state(objective, ga: GASettings, root: np.random.SeedSequence) -> GAState:
     return GAState(seed=int(root.entropy), ga=ga.as_dict(), objective=objective.identity(),
                    names=tuple(objective.names),
-                   hof=tools.HallOfFame(ga.hall_of_fame, similar=_same_genome))
+                   hof=tools.HallOfFame(ga.hall_of_fame, similar=_same_genome),
+                   source=getattr(getattr(objective, "config", None), "source", None))
 
 
 def _generator(ss: np.random.SeedSequence) -> np.random.Generator:

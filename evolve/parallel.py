@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -102,6 +103,42 @@ class EvaluationStats:
         return max(0.0, 1.0 - self.compute_s / capacity) if capacity > 0 else 0.0
 
 
+def _check_dask_address(address: str) -> str:
+    """``address`` if it looks like a Dask address (``[proto://]host:port``), else ConfigError."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        proto, loc = parse_address(address)
+        if proto in ("tcp", "tls", "ws", "wss"):
+            host, port = parse_host_port(loc)
+            if not host or port is None:
+                raise ValueError(address)
+    except (ValueError, TypeError):
+        raise ConfigError(f"scheduler = {address!r} is not a Dask address; expected "
+                          "[tcp://]host:port, e.g. tcp://10.0.0.5:8786") from None
+    return address
+
+
+def _connect_with_deadline(client_class, address: str, timeout_s: float):
+    """``Client(address)``, giving up after about ``timeout_s`` even if name lookup hangs."""
+    box: dict = {}
+
+    def connect():
+        try:
+            box["client"] = client_class(address, timeout=timeout_s)
+        except BaseException as exc:  # handed back to the caller's thread
+            box["error"] = exc
+
+    th = threading.Thread(target=connect, name="dask-connect", daemon=True)
+    th.start()
+    th.join(timeout_s + 1.0)
+    if th.is_alive():
+        raise TimeoutError(address)
+    if "error" in box:
+        raise box["error"]
+    return box["client"]
+
+
 class Evaluator:
     """Evaluate task lists on a backend; use as a context manager.
 
@@ -110,7 +147,8 @@ class Evaluator:
     """
 
     def __init__(self, backend: str = "loky", jobs: int = 1, scheduler: str | None = None,
-                 connect_timeout_s: float = CONNECT_TIMEOUT_S):
+                 connect_timeout_s: float = CONNECT_TIMEOUT_S,
+                 max_overhead: float = MAX_OVERHEAD):
         if backend not in BACKENDS:
             raise ConfigError(f"backend = {backend!r} is not allowed; expected one of "
                               + ", ".join(repr(b) for b in BACKENDS))
@@ -124,6 +162,7 @@ class Evaluator:
         self.jobs = jobs
         self.scheduler = scheduler
         self.connect_timeout_s = connect_timeout_s
+        self.max_overhead = max_overhead  # 1.0 forces fan-out of tiny batches (tests)
         self.workers = 1
         self._client = None
         self._cluster = None
@@ -173,18 +212,23 @@ class Evaluator:
                                          host="127.0.0.1", dashboard_address=None)
             self._client = Client(self._cluster)
         else:
-            addr = self.scheduler
+            addr = _check_dask_address(self.scheduler)
             try:
-                self._client = Client(addr, timeout=self.connect_timeout_s)
-            except (OSError, TimeoutError, ValueError) as exc:
+                self._client = _connect_with_deadline(Client, addr, self.connect_timeout_s)
+            except Exception as exc:  # refused, timed out, or something else answered
                 raise ConfigError(
                     f"scheduler = {addr!r}: no Dask scheduler answered within "
-                    f"{self.connect_timeout_s:g} s ({type(exc).__name__}); expected a running "
-                    "scheduler address such as tcp://host:8786"
+                    f"{self.connect_timeout_s:g} s ({type(exc).__name__}); expected the address "
+                    "of a running scheduler, such as tcp://host:8786"
                 ) from None
         nthreads = self._client.nthreads()
         if not nthreads:
-            self._client.wait_for_workers(1, timeout=self.connect_timeout_s)
+            try:
+                self._client.wait_for_workers(1, timeout=self.connect_timeout_s)
+            except Exception:
+                raise ConfigError(f"scheduler = {self.scheduler!r} has no workers (none joined "
+                                  f"within {self.connect_timeout_s:g} s); start dask workers "
+                                  "for it first") from None
             nthreads = self._client.nthreads()
         self.workers = max(1, sum(nthreads.values()))
         self._config = parallel_config(backend="dask", client=self._client)
@@ -202,12 +246,15 @@ class Evaluator:
 
         register_ray()
         if not ray.is_initialized():
-            kwargs = {"address": self.scheduler} if self.scheduler else {}
-            if self.scheduler is None and self.jobs != -1:
-                kwargs["num_cpus"] = self.jobs
+            if self.scheduler is not None:
+                kwargs = {"address": self.scheduler}
+            else:
+                kwargs = {"include_dashboard": False}
+                if self.jobs != -1:
+                    kwargs["num_cpus"] = self.jobs
             try:
-                ray.init(**kwargs, include_dashboard=False, log_to_driver=False)
-            except (ConnectionError, RuntimeError, ValueError) as exc:
+                ray.init(**kwargs, log_to_driver=False)
+            except Exception as exc:  # Ray raises several types for a bad address
                 raise ConfigError(f"scheduler = {self.scheduler!r}: cannot connect to Ray "
                                   f"({type(exc).__name__}); expected a Ray address such as "
                                   "ray://host:10001") from None
@@ -259,16 +306,18 @@ class Evaluator:
         self.warm(objective)
         tasks = list(tasks)
         t0 = time.perf_counter()
-        if self._parallel is None or self.workers == 1:
-            chunks = [(0, len(tasks))]
+        chunks = [(0, len(tasks))]
+        if self._parallel is not None and self.workers > 1 and tasks:
+            per_task = (None if self._eval_s is None
+                        else self._eval_s * float(np.mean([len(t[1]) for t in tasks])))
+            chunks = plan_chunks(len(tasks), self.workers, per_task,
+                                 CALL_OVERHEAD_S[self.backend], self.max_overhead)
+        if len(chunks) == 1:
+            # Too little work to pay for a fan-out (or one worker): run it here.
             results = [_run_chunk(objective, tasks)]
         else:
             from joblib import delayed
 
-            overhead = CALL_OVERHEAD_S[self.backend]
-            per_task = (None if self._eval_s is None
-                        else self._eval_s * float(np.mean([len(t[1]) for t in tasks])))
-            chunks = plan_chunks(len(tasks), self.workers, per_task, overhead)
             results = list(self._parallel(delayed(_run_chunk)(objective, tasks[a:b])
                                           for a, b in chunks))
         wall = time.perf_counter() - t0

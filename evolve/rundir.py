@@ -85,6 +85,7 @@ def provenance(objective, state) -> dict[str, Any]:
         from abm.simulate import provenance as world_provenance
 
         prov = world_provenance(config, state.seed)
+        prov["source"] = state.source  # the original file, also when resumed from config.toml
     else:
         import platform
 
