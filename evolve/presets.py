@@ -136,7 +136,7 @@ class GASettings:
 def _check(key: str, value: Any, kind: str, low: float, high: float) -> None:
     if kind == "int":
         ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
-        what = f"an integer in [{low:g}, {high:g}]"
+        what = f"an integer in [{int(low)}, {int(high)}]"
     else:
         ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
               and math.isfinite(value) and low <= value <= high)

@@ -1,0 +1,120 @@
+"""Parallel evaluation: the same GA whatever the backend and workers; chunking; bad clusters."""
+
+import importlib.util
+import io
+import socket
+
+import numpy as np
+import pytest
+
+from abm.config import load_config
+from abm.errors import ConfigError
+from evolve.loop import evolve
+from evolve.objective import ForagingObjective
+from evolve.parallel import Evaluator, plan_chunks
+from evolve.presets import ga_preset
+
+GA = ga_preset("default").replace(population=10, generations=3, evaluations=2,
+                                  post_evaluations=8)
+
+
+@pytest.fixture(scope="module")
+def objective():
+    return ForagingObjective(load_config("testbed", {"duration_s": 900.0}))
+
+
+@pytest.fixture(scope="module")
+def serial(objective):
+    return evolve(objective, GA, 21, jobs=1, progress=False, stream=io.StringIO())
+
+
+class CountingEvaluator(Evaluator):
+    """An Evaluator that remembers how many chunks each call fanned out to."""
+
+    def evaluate(self, objective, tasks):
+        out = super().evaluate(objective, tasks)
+        self.chunk_counts = getattr(self, "chunk_counts", []) + [self.last_stats.chunks]
+        return out
+
+
+def assert_same_run(a, b):
+    np.testing.assert_equal(list(a.logbook), list(b.logbook))
+    assert np.array_equal(a.best_genome, b.best_genome)
+    for g in range(a.state.generation):
+        assert np.array_equal(a.state.scores[g], b.state.scores[g])
+        assert np.array_equal(a.state.genomes[g], b.state.genomes[g])
+    assert a.best_fitness == b.best_fitness
+
+
+def test_two_loky_workers_give_the_serial_result(objective, serial):
+    # max_overhead = 1 makes even these short generations fan out to the workers.
+    with CountingEvaluator("loky", jobs=2, max_overhead=1.0) as ev:
+        res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
+    assert min(ev.chunk_counts) >= 2
+    assert_same_run(res, serial)
+
+
+def test_a_dask_local_cluster_on_loopback_gives_the_serial_result(objective, serial):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        with CountingEvaluator("dask", scheduler=cluster.scheduler_address,
+                               max_overhead=1.0) as ev:
+            assert ev.workers == 2
+            res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
+            # Work really ran in both worker processes.
+            ran = ev._client.run(lambda: __import__("os").getpid())
+            assert len(set(ran.values())) == 2
+    assert min(ev.chunk_counts) >= 2
+    assert_same_run(res, serial)
+
+
+def test_chunks_cover_every_task_once_and_respect_the_overhead_budget():
+    for n, workers, task_s in [(100, 2, 0.02), (100, 2, 0.0001), (7, 4, 1.0), (1, 8, None),
+                               (800, 16, 0.003)]:
+        chunks = plan_chunks(n, workers, task_s, overhead_s=0.002)
+        covered = [i for a, b in chunks for i in range(a, b)]
+        assert covered == list(range(n))
+        sizes = [b - a for a, b in chunks]
+        assert max(sizes) - min(sizes) <= 1
+        assert len(chunks) <= max(workers * 4, 1)
+        if task_s is not None and len(chunks) > 1:
+            # each call's overhead is at most 5% of its chunk's evaluation time
+            assert 0.002 <= 0.05 * min(sizes) * task_s + 1e-12
+    assert len(plan_chunks(100, 2, 0.02, 0.002)) == 8  # long tasks: 4 per worker
+    assert len(plan_chunks(100, 2, 1e-5, 0.002)) == 1  # tiny tasks: one chunk
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_scheduler_that_does_not_answer_is_a_one_line_error():
+    pytest.importorskip("distributed")
+    addr = f"tcp://127.0.0.1:{free_port()}"
+    with pytest.raises(ConfigError) as exc:
+        with Evaluator("dask", scheduler=addr, connect_timeout_s=2.0):
+            pass
+    msg = str(exc.value)
+    assert msg.startswith(f"scheduler = '{addr}': no Dask scheduler answered") and "\n" not in msg
+
+
+def test_bad_backend_settings_are_config_errors():
+    with pytest.raises(ConfigError, match="backend = 'spark' is not allowed"):
+        Evaluator("spark")
+    with pytest.raises(ConfigError, match="jobs = 0 is not allowed"):
+        Evaluator("loky", jobs=0)
+    with pytest.raises(ConfigError, match="scheduler is only used with backend 'dask' or 'ray'"):
+        Evaluator("loky", scheduler="tcp://127.0.0.1:8786")
+    with pytest.raises(ConfigError, match=r"is not a Dask address; expected \[tcp://\]host:port"):
+        with Evaluator("dask", scheduler="tcp://"):
+            pass
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed")
+def test_ray_backend_without_ray_says_how_to_install_it():
+    with pytest.raises(ConfigError, match=r"pip install 'heteroswarm\[ray\]'"):
+        with Evaluator("ray"):
+            pass

@@ -1,0 +1,135 @@
+"""The run directory: its files, their layouts, and that later steps can read them."""
+
+import csv
+import io
+import json
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from abm.config import load_config, load_parameter_file
+from abm.errors import ConfigError
+from abm.params import IANT13
+from evolve.loop import evolve
+from evolve.objective import ForagingObjective
+from evolve.presets import ga_preset
+from evolve.rundir import FILES, TIMING_COLUMNS, RunDirectory
+
+GA = ga_preset("iant2013").replace(population=8, generations=3, evaluations=3,
+                                   post_evaluations=6)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("runs") / "r"
+    obj = ForagingObjective(load_config("testbed", {"duration_s": 600.0}))
+    res = evolve(obj, GA, 5, jobs=1, run_dir=d, progress=False, stream=io.StringIO())
+    return d, obj, res
+
+
+def test_a_finished_run_has_every_file(run):
+    d, _, _ = run
+    assert sorted(p.name for p in d.iterdir()) == sorted(FILES)
+
+
+def test_config_toml_reloads_to_the_same_world(run):
+    d, obj, _ = run
+    assert load_config(d / "config.toml").config_hash() == obj.config.config_hash()
+
+
+def test_parameter_csvs_have_iant_sims_columns_and_one_row_per_generation(run):
+    d, _, res = run
+    for name in ("best_parameters.csv", "mean_parameters.csv"):
+        rows = list(csv.reader(open(d / name)))
+        assert rows[0] == [*IANT13.names, "tagsCollected"]
+        assert len(rows) == 1 + GA.generations
+    best = pd.read_csv(d / "best_parameters.csv")
+    mean = pd.read_csv(d / "mean_parameters.csv")
+    for g in range(GA.generations):
+        f = res.state.fitness(g)
+        i = int(np.argmax(f))
+        assert np.array_equal(best.loc[g, list(IANT13.names)].to_numpy(float),
+                              res.state.genomes[g][i])
+        assert best.loc[g, "tagsCollected"] == f[i]
+        assert mean.loc[g, "tagsCollected"] == pytest.approx(f.mean())
+        assert np.allclose(mean.loc[g, list(IANT13.names)].to_numpy(float),
+                           res.state.genomes[g].mean(axis=0), rtol=0, atol=1e-15)
+
+
+def test_load_parameter_file_reads_best_json_and_the_csv(run):
+    d, _, res = run
+    rs, vec = load_parameter_file(d)
+    assert rs.name == "iant13" and np.array_equal(vec, res.best_genome)
+    rs, last = load_parameter_file(d / "best_parameters.csv")
+    st = res.state
+    assert np.array_equal(last, st.genomes[-1][st.best_index()])
+
+
+def test_best_json_records_fitness_mean_genome_and_provenance(run):
+    d, obj, res = run
+    doc = json.loads((d / "best.json").read_text())
+    assert doc["controller"] == "iant13"
+    assert set(doc["parameters"]) == set(IANT13.names)
+    post = res.state.post
+    assert doc["fitness"]["mean"] == pytest.approx(post["best"]["scores"].mean())
+    assert doc["fitness"]["n"] == 6
+    se = post["best"]["scores"].std(ddof=1) / np.sqrt(6)
+    assert doc["fitness"]["se"] == pytest.approx(se)
+    assert list(doc["mean_genome"].values()) == pytest.approx(list(post["mean"]["genome"]))
+    prov = doc["provenance"]
+    assert prov["seed"] == 5 and prov["config_hash"] == obj.config.config_hash()
+    assert {"numpy", "numba", "deap", "joblib"} <= set(prov["versions"])
+
+
+def test_tables_have_one_row_per_generation_and_per_evaluated_individual(run):
+    d, _, res = run
+    gens = pd.read_parquet(d / "generations.parquet")
+    assert list(gens.generation) == list(range(GA.generations))
+    assert set(TIMING_COLUMNS) <= set(gens.columns)
+    assert list(gens.fitness_max) == [rec["max"] for rec in res.logbook]
+    ev = pd.read_parquet(d / "evaluations.parquet")
+    assert len(ev) == GA.population * GA.generations
+    assert set(ev.origin[ev.generation == 0]) == {"initial"}
+    assert set(ev.origin[ev.generation > 0]) == {"offspring"}  # iant2013: no elites
+    scores = ev[[f"score_{k}" for k in range(GA.evaluations)]].to_numpy()
+    assert np.allclose(scores.mean(axis=1), ev.fitness)
+    assert np.array_equal(scores[:GA.population], res.state.scores[0])
+    post = pd.read_parquet(d / "post_evaluations.parquet")
+    assert set(post["round"]) == {"selection", "report"}
+    assert len(post[post["round"] == "report"]) == 2 * GA.post_evaluations
+
+
+def test_ga_toml_holds_seed_settings_and_objective(run):
+    d, obj, _ = run
+    doc = tomllib.loads((d / "ga.toml").read_text())
+    assert doc["seed"] == 5 and doc["ga"] == GA.as_dict()
+    assert doc["objective"]["config_hash"] == obj.config.config_hash()
+    ga, seed, ident = RunDirectory(d).read_settings()
+    assert ga == GA and seed == 5 and ident == obj.identity()
+
+
+def test_a_new_run_refuses_a_directory_that_holds_anything(tmp_path):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "notes.txt").write_text("keep me")
+    with pytest.raises(ConfigError, match="already exists and is not empty"):
+        RunDirectory(tmp_path / "x").check_new()
+    assert (tmp_path / "x" / "notes.txt").read_text() == "keep me"
+    RunDirectory(tmp_path / "empty").check_new()  # absent: fine
+
+
+def test_extending_a_finished_run_equals_running_longer(run, tmp_path):
+    d, obj, _ = run
+    import shutil
+
+    ext = tmp_path / "ext"
+    shutil.copytree(d, ext)
+    longer = GA.replace(generations=5)
+    a = evolve(obj, longer, 5, jobs=1, run_dir=ext, resume=True, progress=False,
+               stream=io.StringIO())
+    b = evolve(obj, longer, 5, jobs=1, progress=False, stream=io.StringIO())
+    np.testing.assert_equal(list(a.logbook), list(b.logbook))
+    assert np.array_equal(a.best_genome, b.best_genome)
+    assert (ext / "best_parameters.csv").read_text().count("\n") == 6
+    assert tomllib.loads((ext / "ga.toml").read_text())["ga"]["generations"] == 5
