@@ -45,6 +45,7 @@ __all__ = [
     "format_decimal",
     "decimal_to_f32",
     "format_f32",
+    "format_ff",
     "crc32_values",
     "robot_decimals",
     "robot_values",
@@ -131,6 +132,17 @@ def format_f32(value) -> str:
     if not np.isfinite(f):
         return "nan" if np.isnan(f) else ("inf" if f > 0 else "-inf")
     return _plain(_round(Decimal(float(f)), ROUND_HALF_EVEN))
+
+
+def format_ff(hi, lo) -> str:
+    """How the firmware prints the float-float ``hi + lo`` (a turning angle):
+    the exact sum, rounded as :func:`format_f32` rounds."""
+    h, l = np.float32(hi), np.float32(lo)
+    if not np.isfinite(h):
+        return format_f32(h)
+    if h == 0:
+        return "0"
+    return _plain(_round(Decimal(float(h)) + Decimal(float(l)), ROUND_HALF_EVEN))
 
 
 def crc32_values(values) -> int:

@@ -24,6 +24,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 BUILD = Path(os.environ.get("HS_FIRMWARE_BUILD", HERE / "build"))
 HARNESS = BUILD / "simavr" / "hs_simavr_pty"
+HOSTCHECK = BUILD / "host" / "hs_hostcheck"
 
 #: Build name -> simavr MCU name.
 MCU = {"uno": "atmega328p", "mega": "atmega2560", "uno-robot": "atmega328p"}
@@ -151,3 +152,85 @@ class SimulatedBoard:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class HostCheck:
+    """The firmware's portable C parts built for the host (hs_hostcheck), one
+    command line in, one reply line out; floats as IEEE-754 bit patterns."""
+
+    def __init__(self, path: Path = HOSTCHECK):
+        if not Path(path).is_file():
+            raise FirmwareBuildError(f"missing {path}; run 'make -C robots_firmware'")
+        self.proc = subprocess.Popen([str(path)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, bufsize=1)
+
+    @staticmethod
+    def hex(f) -> str:
+        import numpy as np
+
+        return f"{int(np.asarray(f, dtype=np.float32).view(np.uint32)):08x}"
+
+    @staticmethod
+    def float(h: str):
+        import numpy as np
+
+        return np.uint32(int(h, 16)).view(np.float32)
+
+    def ask(self, line: str) -> str:
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+        return self.proc.stdout.readline().rstrip("\n")
+
+    def ff(self, line: str) -> tuple:
+        """(hi, lo) float32 pair of a float-float reply."""
+        hi, lo = self.ask(line).split()[:2]
+        return self.float(hi), self.float(lo)
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=10)
+        self.proc.stdout.close()
+
+
+# -- pytest fixtures (import them into a test module to use them) ----------------
+_BUILT: Path | None = None
+
+
+def build_once() -> Path:
+    """:func:`build`, once per process."""
+    global _BUILT
+    if _BUILT is None:
+        _BUILT = build()
+    return _BUILT
+
+
+try:
+    import pytest
+except ImportError:  # pragma: no cover - pytest is a test dependency only
+    pytest = None
+
+if pytest is not None:
+
+    @pytest.fixture(scope="session")
+    def firmware_build():
+        """The firmware and harness, built (fails, never skips, without the toolchain)."""
+        return build_once()
+
+    @pytest.fixture(scope="module")
+    def hostcheck(firmware_build):
+        """The portable C parts built for the host."""
+        hc = HostCheck()
+        yield hc
+        hc.close()
+
+    @pytest.fixture(scope="module")
+    def uno(firmware_build):
+        """A simulated Uno running the firmware, shared by a module's tests."""
+        with SimulatedBoard("uno") as board:
+            yield board
+
+    @pytest.fixture
+    def fresh_uno(firmware_build, tmp_path):
+        """A simulated Uno with its own, blank EEPROM image."""
+        with SimulatedBoard("uno", eeprom=tmp_path / "eeprom.bin") as board:
+            yield board

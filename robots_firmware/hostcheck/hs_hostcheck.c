@@ -81,9 +81,10 @@ int main(void) {
       putchar('\n');
     } else if (!strcmp(arg[0], "crc")) {
       uint8_t bytes[512];
-      size_t len = strlen(arg[1]) / 2;
-      for (size_t i = 0; i < len; i++) {
-        char h[3] = {arg[1][2 * i], arg[1][2 * i + 1], 0};
+      const char *hexs = n > 1 ? arg[1] : "";
+      size_t len = strlen(hexs) / 2;
+      for (size_t i = 0; i < len && i < sizeof bytes; i++) {
+        char h[3] = {hexs[2 * i], hexs[2 * i + 1], 0};
         bytes[i] = (uint8_t)strtoul(h, NULL, 16);
       }
       printf("%08lx\n", (unsigned long)hs_crc32_update(0, bytes, (uint16_t)len));

@@ -137,7 +137,12 @@ static void eeprom_io(int save) {
   if (!eeprom_path) return;
   avr_eeprom_desc_t d = {.ee = NULL, .offset = 0, .size = (uint16_t)(avr->e2end + 1)};
   if (save) {
-    if (avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d) != 0 || !d.ee) return;
+    /* simavr 1.6 returns -1 here even on success; the pointer is what counts */
+    avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d);
+    if (!d.ee) {
+      fprintf(stderr, "hs_simavr_pty: cannot read the EEPROM\n");
+      return;
+    }
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp%d", eeprom_path, (int)getpid());
     FILE *f = fopen(tmp, "wb");

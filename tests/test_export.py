@@ -1,0 +1,246 @@
+"""robots_firmware.export: the four formats, the number rules, refusal of bad values."""
+
+from __future__ import annotations
+
+import json
+import math
+import plistlib
+import re
+import struct
+import zlib
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from abm.config import load_parameter_file
+from abm.errors import ConfigError
+from abm.params import CPFA7, IANT13, RULE_SETS
+from robots_firmware import export as ex
+from robots_firmware import protocol as pr
+
+PLAIN = re.compile(r"^-?\d+(\.\d+)?$")
+
+
+def genomes(rule_set, n=20, seed=0):
+    """Defaults, both bounds, GA-like random genomes and tiny values."""
+    g = np.random.default_rng(seed)
+    out = [rule_set.defaults(), rule_set.lows, rule_set.highs]
+    out += [rule_set.random(g) for _ in range(n)]
+    tiny = rule_set.defaults()
+    for i, p in enumerate(rule_set.params):
+        if p.low <= 0.0 <= p.high:
+            tiny[i] = 10.0 ** -g.uniform(5, 30)
+    out.append(tiny)
+    return out
+
+
+def write_run(tmp_path, rule_set, vec, fitness=12.5):
+    """A run directory as the GA writes it (best.json)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    doc = {
+        "controller": rule_set.name,
+        "parameters": rule_set.as_dict(vec),
+        "fitness": fitness,
+        "provenance": {"seed": 42, "config_hash": "abc123"},
+    }
+    (run / "best.json").write_text(json.dumps(doc))
+    return run
+
+
+def sig_digits(text: str) -> int:
+    digits = text.lstrip("-").replace(".", "").lstrip("0")
+    if "." in text:
+        return len(digits)
+    return len(digits.rstrip("0")) or 1
+
+
+def nearest_f32(x: Fraction) -> np.float32:
+    """The float32 nearest to x, ties to even: computed from the bits, not by search."""
+    if x == 0:
+        return np.float32(0.0)
+    sign = -1 if x < 0 else 1
+    x = abs(x)
+    e = math.floor(math.log2(x.numerator) - math.log2(x.denominator))
+    while x >= Fraction(2) ** (e + 1):
+        e += 1
+    while x < Fraction(2) ** e:
+        e -= 1
+    scaled = x / Fraction(2) ** (e - 23)  # in [2^23, 2^24)
+    m = scaled.numerator // scaled.denominator
+    rem = scaled - m
+    if rem > Fraction(1, 2) or (rem == Fraction(1, 2) and m % 2 == 1):
+        m += 1
+    return np.float32(sign * math.ldexp(m, e - 23))
+
+
+@pytest.mark.parametrize("name", list(RULE_SETS))
+def test_serial_line_is_plain_decimals_inside_bounds(name):
+    """Every field: no exponent, at most 9 significant digits, inside the bounds, close to the value."""
+    rs = RULE_SETS[name]
+    for vec in genomes(rs):
+        line = ex.render_line(rs, vec)
+        assert line.endswith("\n") and "e" not in line.lower().removeprefix("parameters,")
+        fields = line.rstrip("\n").split(",")
+        assert fields[0] == "parameters" and len(fields) == rs.size + 1
+        assert len(line) - 1 <= pr.MAX_LINE
+        for p, v, text in zip(rs.params, vec, fields[1:]):
+            assert PLAIN.match(text), text
+            assert len(text) <= pr.MAX_FIELD
+            assert sig_digits(text) <= 9, text
+            got = float(text)
+            assert p.low <= got <= p.high, (p.name, text)
+            # 9 significant digits, or the 20-decimal floor for tiny values
+            assert abs(got - v) <= max(abs(v) * 1e-8, 1e-20), (p.name, v, text)
+
+
+def test_bound_values_round_inward():
+    """A value at a bound is never written as a decimal beyond it (2 pi rounds down)."""
+    assert pr.format_decimal(2 * math.pi, 0.0, 2 * math.pi) == "6.2831853"
+    assert float(pr.format_decimal(4 * math.pi, 0.0, 4 * math.pi)) <= 4 * math.pi
+    assert pr.format_decimal(0.1234567895, 0.1234567895, 1.0) == "0.12345679"
+    assert pr.format_decimal(-0.0) == "0"
+    assert pr.format_decimal(1e-25) == "0"
+    assert pr.format_decimal(123.0) == "123"
+
+
+def test_decimal_to_f32_is_correctly_rounded():
+    """The exporter's float32 of a decimal equals an independent bit-level rounding."""
+    g = np.random.default_rng(1)
+    texts = ["0.1", "0.133447", "6.2831853", "12.5663706", "0.00077", "20", "-0.111618",
+             "0.999999999", "0.0000000000000000001"]
+    texts += [pr.format_decimal(v) for v in g.uniform(0, 20, 300)]
+    texts += [pr.format_decimal(v) for v in 10.0 ** g.uniform(-19, 1, 300)]
+    for t in texts:
+        assert pr.decimal_to_f32(t) == nearest_f32(Fraction(t)), t
+
+
+def test_format_f32_has_nine_digits_that_round_trip():
+    """The firmware's print format identifies every float32 and has no exponent."""
+    g = np.random.default_rng(2)
+    vals = np.concatenate([g.uniform(-80, 80, 500), 10.0 ** g.uniform(-12, 8, 500)]).astype(np.float32)
+    for f in vals:
+        s = pr.format_f32(f)
+        assert PLAIN.match(s) and sig_digits(s) <= 9
+        assert pr.decimal_to_f32(s) == f, (f, s)
+
+
+@pytest.mark.parametrize("name", list(RULE_SETS))
+def test_header_has_schema_names_values_and_crc(name):
+    """const float per schema name, in order, equal to the line's float32s; CRC as zlib's."""
+    rs = RULE_SETS[name]
+    g = np.random.default_rng(3)
+    vec = rs.random(g)
+    text = ex.render_header(rs, vec, {"source": "x */ y"})
+    assert "x * / y" in text  # a provenance string cannot end the comment
+    consts = re.findall(r"^const float (\w+)\s*=\s*(-?[\d.]+)f;", text, flags=re.M)
+    assert [n for n, _ in consts] == list(rs.names)
+    line_vals = ex.render_line(rs, vec).strip().split(",")[1:]
+    f32 = [pr.decimal_to_f32(v) for _, v in consts]
+    assert f32 == [pr.decimal_to_f32(v) for v in line_vals]
+    crc = zlib.crc32(struct.pack(f"<{rs.size}f", *[float(v) for v in f32]))
+    assert re.search(rf"#define HS_PARAMS_CRC32 0x{crc:08X}UL", text)
+    assert re.search(rf"#define HS_PARAMS_RULESET_ID {rs.id}\b", text)
+    assert re.search(rf'#define HS_PARAMS_RULESET_NAME "{rs.name}"', text)
+    assert re.search(rf"#define HS_PARAMS_COUNT {rs.size}\b", text)
+    assert re.search(rf"#define HS_PARAMS_VERSION {ex.HEADER_VERSION}\b", text)
+
+
+def test_plist_uses_the_server_key_names():
+    """cpfa7's plist keys are those of the iAnt server's evolvedParameters.plist (robots facts 3)."""
+    server_keys = {"informedSearchCorrelationDecayRate", "pheromoneDecayRate", "pheromoneLayingRate",
+                   "searchGiveUpProbability", "siteFidelityRate", "stepSizeVariation",
+                   "travelGiveUpProbability", "uninformedSearchCorrelation"}
+    text = ex.render_plist(CPFA7, CPFA7.defaults())
+    assert text.startswith("<?xml") and "<!DOCTYPE plist" in text
+    data = plistlib.loads(text.encode())
+    assert set(data) <= server_keys and len(data) == 7
+    assert data["siteFidelityRate"] == 3.533 and data["travelGiveUpProbability"] == 0.3228
+    data13 = plistlib.loads(ex.render_plist(IANT13, IANT13.defaults()).encode())
+    assert list(data13) == sorted(IANT13.names)
+    assert all(isinstance(v, float) for v in data13.values())
+
+
+@pytest.mark.parametrize("name", list(RULE_SETS))
+def test_json_round_trips_and_keeps_provenance(tmp_path, name):
+    """The JSON export reads back through load_parameter_file to the exact values."""
+    rs = RULE_SETS[name]
+    vec = rs.random(np.random.default_rng(4))
+    run = write_run(tmp_path, rs, vec)
+    text = ex.export(run, "json", out=tmp_path / "p.json")
+    doc = json.loads(text)
+    assert doc["controller"] == rs.name
+    assert doc["provenance"]["fitness"] == 12.5
+    assert doc["provenance"]["run"] == {"seed": 42, "config_hash": "abc123"}
+    assert doc["provenance"]["source"].endswith("best.json")
+    assert doc["robot"]["line"] + "\n" == ex.render_line(rs, vec)
+    back_rs, back = load_parameter_file(tmp_path / "p.json")
+    assert back_rs is rs and np.array_equal(back, vec)
+    f32 = [pr.decimal_to_f32(v) for v in doc["robot"]["line"].split(",")[1:]]
+    assert int(doc["robot"]["crc32"], 16) == zlib.crc32(np.asarray(f32, "<f4").tobytes())
+
+
+def test_export_reads_every_parameter_file_kind(tmp_path):
+    """A run dir, best.json, a flat JSON, iAnt-Sim's CSV (last row) and TOML give the same line."""
+    vec = IANT13.random(np.random.default_rng(5))
+    run = write_run(tmp_path, IANT13, vec)
+    want = ex.render_line(IANT13, vec)
+    (tmp_path / "flat.json").write_text(json.dumps(IANT13.as_dict(vec)))
+    names = ",".join(IANT13.names)
+    other = ",".join(repr(float(v)) for v in IANT13.defaults())
+    (tmp_path / "best.csv").write_text(
+        f"{names},tagsCollected\n{other},3\n" + ",".join(repr(float(v)) for v in vec) + ",7\n")
+    (tmp_path / "p.toml").write_text('controller = "iant13"\n[parameters]\n'
+                                     + "".join(f"{n} = {float(v)!r}\n" for n, v in zip(IANT13.names, vec)))
+    for src in [run, run / "best.json", tmp_path / "flat.json", tmp_path / "best.csv", tmp_path / "p.toml"]:
+        assert ex.export(src, "line") == want, src
+
+
+def test_out_is_written_atomically(tmp_path):
+    """out gets exactly the returned text; no temporary file is left; a failure keeps the old file."""
+    run = write_run(tmp_path, CPFA7, CPFA7.defaults())
+    out = tmp_path / "fw.h"
+    text = ex.export(run, "header", out=out)
+    assert out.read_text() == text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fw.h", "run"]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"controller": "cpfa7", "parameters": {**CPFA7.as_dict(CPFA7.defaults()),
+                                                                      "siteFidelityRate": 99.0}}))
+    with pytest.raises(ConfigError):
+        ex.export(bad, "header", out=out)
+    assert out.read_text() == text
+
+
+@pytest.mark.parametrize("value, name", [
+    (1.5, "walkDropRate"), (-0.01, "searchGiveupRate"), (7.0, "dirDevConst"),
+    (float("nan"), "decayRate"), (float("inf"), "trailDropRate"), (0.001, "densityThreshold"),
+])
+def test_bad_values_are_refused_with_field_and_range(tmp_path, value, name):
+    """Out of bounds, NaN and infinity: ConfigError naming the parameter and its range."""
+    vals = IANT13.as_dict(IANT13.defaults())
+    vals[name] = value
+    src = tmp_path / "bad.json"
+    src.write_text(json.dumps({"controller": "iant13", "parameters": vals}))  # NaN/Infinity literals
+    p = IANT13.params[IANT13.index(name)]
+    for fmt in ex.FORMATS:
+        with pytest.raises(ConfigError) as err:
+            ex.export(src, fmt)
+        msg = str(err.value)
+        assert name in msg and f"[{p.low:g}, {p.high:g}]" in msg and "\n" not in msg
+    vec = IANT13.defaults()
+    vec[IANT13.index(name)] = value
+    for render in (ex.render_line, ex.render_plist, ex.render_header, ex.render_json):
+        with pytest.raises(ConfigError):
+            render(IANT13, vec)
+
+
+def test_bad_sources_and_formats(tmp_path):
+    """A directory without best.json, a missing file and an unknown format are ConfigErrors."""
+    with pytest.raises(ConfigError, match="best.json"):
+        ex.export(tmp_path, "line")
+    with pytest.raises(ConfigError, match="does not exist"):
+        ex.export(tmp_path / "nope.json", "line")
+    run = write_run(tmp_path, IANT13, IANT13.defaults())
+    with pytest.raises(ConfigError, match="header, line, plist, json"):
+        ex.export(run, "yaml")

@@ -1,0 +1,116 @@
+"""The firmware on the simulated AVR decides as the numba kernel does: for the
+same seed and inputs, 1000 decisions of each kind give the same yes/no answers
+and turning angles within 1e-5 rad (in practice within 1e-7: the firmware
+computes in float-float and prints 9 significant digits)."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import abm.rng as rng
+from abm.kernels import decisions as dk
+from abm.params import CPFA7, IANT13, RULE_SETS
+from robots_firmware import protocol as pr
+from robots_firmware.testing import SimulatedBoard, firmware_build  # noqa: F401
+
+KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
+
+
+def compare(link, rule_set, values, seed, per_kind, tmax=60):
+    """Interleave ``per_kind`` decisions of each kind, in a random order, on the
+    firmware and in the kernel; return per kind (count, mismatches, worst |angle
+    difference|) and how many answers were 'yes' (for turns: the largest |angle|)."""
+    link.set_parameters(pr.parameters_line(rule_set, values))
+    v64 = pr.robot_values(rule_set, values).astype(np.float64)  # what the robot holds
+    link.seed(seed)
+    st = rng.streams_array([rng.decision_stream(seed)])
+    g = np.random.default_rng(seed)
+    order = np.repeat(np.arange(len(KINDS)), per_kind)
+    g.shuffle(order)
+    stats = {k: [0, 0, 0.0, 0] for k in KINDS}
+    cid = rule_set.id
+    for k in order:
+        kind = KINDS[k]
+        s = stats[kind]
+        s[0] += 1
+        if kind == "turn":
+            inf = int(g.integers(0, 3))
+            t = int(g.integers(1 if cid == IANT13.id else 0, tmax))
+            got = float(link.ask(f"turn,{inf},{t}", "turn")[0])
+            s[2] = max(s[2], abs(got - dk.turn_angle(cid, v64, st, 0, inf, t)))
+            s[3] = max(s[3], abs(got))
+            continue
+        if kind == "travel":
+            inf = int(g.integers(0, 3))
+            got = link.ask_bool(f"travel,{inf}", "travel")
+            want = dk.travel_giveup(cid, v64, st, 0, inf)
+        elif kind == "search":
+            got = link.ask_bool("search", "search")
+            want = dk.search_giveup(cid, v64, st, 0)
+        else:
+            n = int(g.integers(-1, 9))
+            got = link.ask_bool(f"{kind},{n}", kind)
+            fn = {"lay": dk.lay_pheromone, "fidelity": dk.site_fidelity,
+                  "follow": dk.follow_pheromone}[kind]
+            want = fn(cid, v64, st, 0, n)
+        s[1] += got != want
+        s[3] += bool(want)
+    # both streams are still in step
+    assert link.ask_bool("search", "search") == dk.search_giveup(cid, v64, st, 0)
+    return stats
+
+
+def run_case(name, values, seed, per_kind, tmax=60):
+    with SimulatedBoard("uno") as board:
+        return compare(board.link, RULE_SETS[name], values, seed, per_kind, tmax)
+
+
+@pytest.fixture(scope="module")
+def results(firmware_build):
+    """All cases, two simulated boards at a time (each is one harness process)."""
+    g = np.random.default_rng(2015)
+    cases = {
+        "iant13 defaults": ("iant13", IANT13.defaults(), 101, 1000, 60),
+        "cpfa7 defaults": ("cpfa7", CPFA7.defaults(), 202, 1000, 60),
+        # a GA-like genome, and the bounds: the widest turns (SD up to 4 pi)
+        "iant13 random": ("iant13", IANT13.random(g), 303, 150, 60),
+        "cpfa7 random": ("cpfa7", CPFA7.random(g), 404, 150, 60),
+        "iant13 highs": ("iant13", np.where(np.arange(13) == IANT13.index("dirTimePow"), 0.01,
+                                            IANT13.highs), 505, 150, 4),
+        "cpfa7 highs": ("cpfa7", CPFA7.highs * np.where(np.arange(7) == CPFA7.index(
+            "informedSearchCorrelationDecayRate"), 0.0, 1.0), 606, 150, 60),
+    }
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        futures = {k: pool.submit(run_case, *v) for k, v in cases.items()}
+        return {k: f.result() for k, f in futures.items()}
+
+
+@pytest.mark.parametrize("case", ["iant13 defaults", "cpfa7 defaults"])
+def test_thousand_decisions_of_each_kind_agree(results, case):
+    stats = results[case]
+    for kind, (count, wrong, worst, yes) in stats.items():
+        assert count == 1000, kind
+        assert wrong == 0, (kind, wrong)
+        if kind == "turn":
+            assert worst < 1e-5, worst
+            assert worst < 1e-6  # the float-float margin, far inside the requirement
+        elif not (case.startswith("cpfa7") and kind == "search"):  # p_r = 0.00077
+            assert 0 < yes < count, (kind, yes)  # both answers occur: not a constant
+
+
+@pytest.mark.parametrize("case", ["iant13 random", "cpfa7 random", "iant13 highs", "cpfa7 highs"])
+def test_other_parameter_sets_agree(results, case):
+    """A GA-like genome and the widest turning SDs agree as well."""
+    for kind, (count, wrong, worst, _) in results[case].items():
+        assert count == 150 and wrong == 0, (kind, wrong)
+        assert worst < 1e-5, (kind, worst)
+
+
+def test_wide_turns_were_exercised(results):
+    """The bounds cases turned by more than 4 pi at times, where plain float32
+    arithmetic would be off by about 1e-5 rad."""
+    assert results["iant13 highs"]["turn"][3] > 4 * np.pi
+    assert results["cpfa7 highs"]["turn"][3] == pytest.approx(np.pi)  # clipped
