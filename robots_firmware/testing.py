@@ -63,11 +63,13 @@ class SimulatedBoard:
     ``with SimulatedBoard("uno") as board: board.link.command("ready")``.
     ``eeprom``: path of the EEPROM image kept across runs (a power cycle is
     :meth:`power_cycle`); :meth:`reset` is a warm reset (the reset button).
+    ``pins``: a file to log output pin changes to (see the harness).
     """
 
     def __init__(self, board: str = "uno", eeprom: str | os.PathLike | None = None,
                  elf: str | os.PathLike | None = None, realtime: bool = False,
-                 max_seconds: float = 1800.0, timeout: float = 10.0):
+                 max_seconds: float = 1800.0, timeout: float = 10.0,
+                 pins: str | os.PathLike | None = None):
         if board not in MCU:
             raise ValueError(f"board must be one of {', '.join(MCU)}, got {board!r}")
         self.board = board
@@ -76,6 +78,7 @@ class SimulatedBoard:
         self.eeprom = Path(eeprom) if eeprom else Path(self._tmp.name) / "eeprom.bin"
         self.pty_link = Path(self._tmp.name) / "uart0"
         self.realtime = realtime
+        self.pins = Path(pins) if pins else None
         self.max_seconds = max_seconds
         self.timeout = timeout
         self.proc: subprocess.Popen | None = None
@@ -93,6 +96,8 @@ class SimulatedBoard:
                "--max-seconds", str(self.max_seconds)]
         if self.realtime:
             cmd.append("--rt")
+        if self.pins:
+            cmd += ["--pins", str(self.pins)]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # simavr prints a few lines of its own; ours is "pty /dev/pts/N"
         line = self.proc.stdout.readline()

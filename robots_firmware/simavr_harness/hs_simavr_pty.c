@@ -25,13 +25,17 @@
  *
  * Usage:
  *   hs_simavr_pty --mcu atmega328p --elf fw.elf --link PATH
- *                 [--freq 16000000] [--eeprom FILE] [--rt] [--max-seconds N]
+ *                 [--freq 16000000] [--eeprom FILE] [--pins FILE] [--rt]
+ *                 [--max-seconds N]
  *
  * --link PATH     a symlink to the pty slave is made at PATH (also printed
  *                 on stdout as "pty <slave>" once the AVR runs).
  * --eeprom FILE   EEPROM image: loaded at start if it exists, written back
  *                 (atomically) on exit and on every reset: a power cycle is
  *                 "stop the harness, start it again with the same FILE".
+ * --pins FILE     log every change of an output pin level as a line
+ *                 "<cycle> <port letter> <bit> <level>" (ports A to L that
+ *                 the MCU has), for tests of the hardware layer.
  * --rt            keep simulated time at or behind wall time (otherwise it
  *                 runs as fast as the host allows, except while the AVR sleeps
  *                 with nothing to do, when the harness waits for input).
@@ -62,6 +66,7 @@
 #include <unistd.h>
 
 #include "avr_eeprom.h"
+#include "avr_ioport.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
@@ -98,6 +103,7 @@ static volatile sig_atomic_t want_reset, want_exit;
 static int realtime;
 static avr_cycle_count_t last_activity; /* cycle of the last byte either way */
 static struct timespec t_start;
+static FILE *pins_log;
 
 static void on_signal(int sig) {
   if (sig == SIGUSR1)
@@ -125,6 +131,22 @@ static void uart_xoff_hook(struct avr_irq_t *irq, uint32_t value, void *param) {
   (void)value;
   (void)param;
   xon = 0;
+}
+
+static void pin_hook(struct avr_irq_t *irq, uint32_t value, void *param) {
+  uintptr_t id = (uintptr_t)param; /* port letter << 8 | bit */
+  (void)irq;
+  fprintf(pins_log, "%llu %c %u %u\n", (unsigned long long)avr->cycle, (char)(id >> 8),
+          (unsigned)(id & 0xFF), (unsigned)(value & 1));
+}
+
+static void trace_pins(void) {
+  for (char port = 'A'; port <= 'L'; port++) {
+    for (unsigned bit = 0; bit < 8; bit++) {
+      avr_irq_t *irq = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(port), (int)bit);
+      if (irq) avr_irq_register_notify(irq, pin_hook, (void *)(uintptr_t)((port << 8) | bit));
+    }
+  }
 }
 
 static double wall_seconds(void) {
@@ -208,12 +230,12 @@ static void on_sleep(avr_t *a, avr_cycle_count_t how_long) {
 static void usage(void) {
   fprintf(stderr,
           "usage: hs_simavr_pty --mcu MCU --elf FILE --link PATH [--freq HZ] [--eeprom FILE] "
-          "[--rt] [--max-seconds N]\n");
+          "[--pins FILE] [--rt] [--max-seconds N]\n");
   exit(1);
 }
 
 int main(int argc, char **argv) {
-  const char *mcu = NULL, *elf = NULL;
+  const char *mcu = NULL, *elf = NULL, *pins_path = NULL;
   unsigned long freq = 16000000UL;
   double max_seconds = 0;
   for (int i = 1; i < argc; i++) {
@@ -227,6 +249,8 @@ int main(int argc, char **argv) {
       freq = strtoul(argv[++i], NULL, 10);
     else if (!strcmp(argv[i], "--eeprom") && i + 1 < argc)
       eeprom_path = argv[++i];
+    else if (!strcmp(argv[i], "--pins") && i + 1 < argc)
+      pins_path = argv[++i];
     else if (!strcmp(argv[i], "--max-seconds") && i + 1 < argc)
       max_seconds = atof(argv[++i]);
     else if (!strcmp(argv[i], "--rt"))
@@ -256,6 +280,15 @@ int main(int argc, char **argv) {
   avr_load_firmware(avr, &fw);
   avr->sleep = on_sleep;
   eeprom_io(0);
+  if (pins_path) {
+    pins_log = fopen(pins_path, "w");
+    if (!pins_log) {
+      fprintf(stderr, "hs_simavr_pty: cannot write %s\n", pins_path);
+      return 1;
+    }
+    setvbuf(pins_log, NULL, _IOLBF, 0);
+    trace_pins();
+  }
 
   char slave_name[256];
   if (openpty(&master, &slave, slave_name, NULL, NULL) < 0) {
@@ -334,6 +367,7 @@ int main(int argc, char **argv) {
   }
   service();
   eeprom_io(1);
+  if (pins_log) fclose(pins_log);
   unlink(link_path);
   return status;
 }
