@@ -16,7 +16,7 @@ from pathlib import Path
 
 from abm.errors import ConfigError
 
-__all__ = ["register", "cmd_evolve", "main", "default_out"]
+__all__ = ["cmd_evolve", "default_out", "main", "register"]
 
 
 def _int(text: str) -> int:

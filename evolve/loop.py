@@ -49,7 +49,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 from deap import base, tools
@@ -60,17 +60,17 @@ from evolve.parallel import Evaluator
 from evolve.presets import GASettings
 
 __all__ = [
-    "FitnessMax",
-    "Individual",
-    "GAState",
+    "CHECKPOINT_VERSION",
     "EvolutionResult",
+    "FitnessMax",
+    "GAState",
+    "Individual",
     "Interrupted",
     "SignalGuard",
     "evolve",
-    "run_generations",
-    "post_evaluate",
     "generation_tasks",
-    "CHECKPOINT_VERSION",
+    "post_evaluate",
+    "run_generations",
 ]
 
 CHECKPOINT_VERSION = 1
@@ -85,7 +85,7 @@ class FitnessMax(base.Fitness):
 class Individual:
     """A genome with its DEAP fitness and where it came from (for HallOfFame)."""
 
-    __slots__ = ("genome", "fitness", "generation", "index")
+    __slots__ = ("fitness", "generation", "genome", "index")
 
     def __init__(self, genome: np.ndarray, fitness: float, generation: int, index: int):
         self.genome = np.array(genome, dtype=np.float64)
@@ -249,7 +249,7 @@ class SignalGuard:
             return
         raise Interrupted(signum)
 
-    def __enter__(self) -> "SignalGuard":
+    def __enter__(self) -> Self:
         if self.enabled:
             for s in self.SIGNALS:
                 self._previous[s] = signal.signal(s, self._handle)

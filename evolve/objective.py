@@ -24,7 +24,7 @@ import numpy as np
 
 from abm.config import Config
 
-__all__ = ["Objective", "ForagingObjective", "BenchmarkObjective"]
+__all__ = ["BenchmarkObjective", "ForagingObjective", "Objective"]
 
 
 @runtime_checkable

@@ -19,11 +19,11 @@ import numpy as np
 from evolve.presets import GASettings
 
 __all__ = [
-    "selTournamentDistinct",
+    "clip_to_bounds",
     "cxIndependentAssortment",
     "cxUniform",
     "mutGaussianProportional",
-    "clip_to_bounds",
+    "selTournamentDistinct",
     "select_elites",
     "vary",
 ]

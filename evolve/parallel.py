@@ -25,18 +25,20 @@ process before the first fan-out, and once on every Dask worker.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 
 from abm.errors import ConfigError
 
-__all__ = ["BACKENDS", "Evaluator", "EvaluationStats", "plan_chunks", "MAX_OVERHEAD"]
+__all__ = ["BACKENDS", "MAX_OVERHEAD", "EvaluationStats", "Evaluator", "plan_chunks"]
 
 BACKENDS = ("loky", "dask", "ray")
 #: Largest allowed share of evaluation time spent on per-call overhead.
@@ -72,7 +74,7 @@ def plan_chunks(n_tasks: int, workers: int, task_s: float | None,
         n_chunks = max(1, min(workers * per_worker, n_tasks // min_tasks))
     n_chunks = min(n_chunks, n_tasks)
     bounds = np.linspace(0, n_tasks, n_chunks + 1).round().astype(int)
-    return [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    return [(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 def _run_chunk(objective, tasks):
@@ -126,7 +128,7 @@ def _connect_with_deadline(client_class, address: str, timeout_s: float):
     def connect():
         try:
             box["client"] = client_class(address, timeout=timeout_s)
-        except BaseException as exc:  # handed back to the caller's thread
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
             box["error"] = exc
 
     th = threading.Thread(target=connect, name="dask-connect", daemon=True)
@@ -173,7 +175,7 @@ class Evaluator:
         self.last_stats: EvaluationStats | None = None
 
     # ----------------------------------------------------------- set-up --
-    def __enter__(self) -> "Evaluator":
+    def __enter__(self) -> Self:
         try:
             if self.backend == "loky":
                 self._open_loky()
@@ -215,7 +217,7 @@ class Evaluator:
             addr = _check_dask_address(self.scheduler)
             try:
                 self._client = _connect_with_deadline(Client, addr, self.connect_timeout_s)
-            except Exception as exc:  # refused, timed out, or something else answered
+            except Exception as exc:  # noqa: BLE001 - refused, timed out, or not a scheduler
                 raise ConfigError(
                     f"scheduler = {addr!r}: no Dask scheduler answered within "
                     f"{self.connect_timeout_s:g} s ({type(exc).__name__}); expected the address "
@@ -225,7 +227,7 @@ class Evaluator:
         if not nthreads:
             try:
                 self._client.wait_for_workers(1, timeout=self.connect_timeout_s)
-            except Exception:
+            except Exception:  # noqa: BLE001 - any failure here means no workers
                 raise ConfigError(f"scheduler = {self.scheduler!r} has no workers (none joined "
                                   f"within {self.connect_timeout_s:g} s); start dask workers "
                                   "for it first") from None
@@ -254,7 +256,7 @@ class Evaluator:
                     kwargs["num_cpus"] = self.jobs
             try:
                 ray.init(**kwargs, log_to_driver=False)
-            except Exception as exc:  # Ray raises several types for a bad address
+            except Exception as exc:  # noqa: BLE001 - Ray raises many types for a bad address
                 raise ConfigError(f"scheduler = {self.scheduler!r}: cannot connect to Ray "
                                   f"({type(exc).__name__}); expected a Ray address such as "
                                   "ray://host:10001") from None

@@ -25,7 +25,7 @@ from typing import Any
 
 from abm.errors import ConfigError
 
-__all__ = ["GASettings", "PRESETS", "ga_preset", "CROSSOVERS"]
+__all__ = ["CROSSOVERS", "PRESETS", "GASettings", "ga_preset"]
 
 #: Crossover operators a preset may name (see :mod:`evolve.operators`).
 CROSSOVERS = ("independent_assortment", "uniform")
@@ -109,7 +109,7 @@ class GASettings:
                 f"integer in [2, {self.population}] (at most population)"
             )
 
-    def replace(self, **changes: Any) -> "GASettings":
+    def replace(self, **changes: Any) -> GASettings:
         """A new validated GASettings with ``changes`` applied (None values ignored)."""
         changes = {k: v for k, v in changes.items() if v is not None}
         unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})

@@ -50,8 +50,13 @@ from abm.io import atomic_path, atomic_write_text
 from evolve.operators import ORIGIN_NAMES
 from evolve.presets import GASettings
 
-__all__ = ["RunDirectory", "FILES", "generations_frame", "evaluations_frame",
-           "parameter_rows_csv"]
+__all__ = [
+    "FILES",
+    "RunDirectory",
+    "evaluations_frame",
+    "generations_frame",
+    "parameter_rows_csv",
+]
 
 CONFIG = "config.toml"
 GA = "ga.toml"
@@ -120,31 +125,32 @@ def generations_frame(state) -> pd.DataFrame:
 
 
 def evaluations_frame(state) -> pd.DataFrame:
-    """One row per evaluated individual (all generations)."""
-    frames = []
+    """One row per evaluated individual (all generations), built in one go."""
     names = list(state.names)
-    for g, (gen, sc, org, par) in enumerate(zip(state.genomes, state.scores, state.origin,
-                                                 state.parents)):
-        p, e = sc.shape
-        d: dict[str, Any] = {
-            "generation": np.full(p, g, dtype=np.int64),
-            "individual": np.arange(p, dtype=np.int64),
-            "origin": pd.Categorical.from_codes(org.astype(np.int64), categories=ORIGIN_NAMES),
-            "parent0": par[:, 0],
-            "parent1": par[:, 1],
-            "fitness": sc.mean(axis=1),
-            "fitness_se": (np.std(sc, axis=1, ddof=1) / np.sqrt(e)) if e > 1
-            else np.full(p, np.nan),
-        }
-        for k in range(e):
-            d[f"score_{k}"] = sc[:, k]
-        for j, n in enumerate(names):
-            d[n] = gen[:, j]
-        frames.append(pd.DataFrame(d))
-    if not frames:
+    if not state.genomes:
         return pd.DataFrame(columns=["generation", "individual", "origin", "parent0", "parent1",
                                      "fitness", "fitness_se", *names])
-    return pd.concat(frames, ignore_index=True)
+    sizes = [len(g) for g in state.genomes]
+    scores = np.concatenate(state.scores)
+    genomes = np.concatenate(state.genomes)
+    parents = np.concatenate(state.parents)
+    n_eval = scores.shape[1]
+    d: dict[str, Any] = {
+        "generation": np.repeat(np.arange(len(sizes), dtype=np.int64), sizes),
+        "individual": np.concatenate([np.arange(n, dtype=np.int64) for n in sizes]),
+        "origin": pd.Categorical.from_codes(np.concatenate(state.origin).astype(np.int64),
+                                            categories=ORIGIN_NAMES),
+        "parent0": parents[:, 0],
+        "parent1": parents[:, 1],
+        "fitness": scores.mean(axis=1),
+        "fitness_se": (np.std(scores, axis=1, ddof=1) / np.sqrt(n_eval)) if n_eval > 1
+        else np.full(len(scores), np.nan),
+    }
+    for k in range(n_eval):
+        d[f"score_{k}"] = scores[:, k]
+    for j, n in enumerate(names):
+        d[n] = genomes[:, j]
+    return pd.DataFrame(d)
 
 
 def parameter_rows_csv(names, genomes: np.ndarray, fitness: np.ndarray, column: str) -> str:
@@ -258,7 +264,7 @@ class RunDirectory:
         try:
             with open(self.file(CHECKPOINT), "rb") as fh:
                 state = pickle.load(fh)
-        except Exception as exc:  # any unpickling failure means a damaged file
+        except Exception as exc:  # noqa: BLE001 - any unpickling failure: a damaged file
             raise ConfigError(f"resume = {str(self.path)!r}: cannot read {CHECKPOINT} "
                               f"({type(exc).__name__})") from None
         if not isinstance(state, GAState) or state.version != CHECKPOINT_VERSION:
@@ -296,9 +302,8 @@ class RunDirectory:
 
     # ------------------------------------------------------- writing --
     def _write_checkpoint(self, state) -> None:
-        with atomic_path(self.file(CHECKPOINT)) as tmp:
-            with open(tmp, "wb") as fh:
-                pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        with atomic_path(self.file(CHECKPOINT)) as tmp, open(tmp, "wb") as fh:
+            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
 
     def save(self, state, objective, ga: GASettings) -> None:
         """Rewrite every data file from ``state``; the checkpoint last."""

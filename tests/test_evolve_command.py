@@ -137,8 +137,8 @@ def bad_cases(run, tmp):
         "unknown GA preset": (["testbed", "--ga", "fast", "--out", new],
                               "ga = 'fast' is not a GA preset; allowed: iant2013, default"),
         "negative population": (["testbed", "--population", "-5", "--out", new],
-                                "population = -5 is not allowed; expected an integer in "
-                                "[2, 1000000]"),
+                                ("population = -5 is not allowed; expected an integer in "
+                                 "[2, 1000000]")),
         "unknown option": (["testbed", "--populaton", "5", "--out", new],
                            "unrecognized arguments: --populaton"),
         "too many elites": (["testbed", "--population", "4", "--elites", "4", "--out", new],
@@ -202,7 +202,7 @@ def test_bad_input_is_one_line_exit_2_and_no_directory_is_touched(case, small_ru
 def test_a_real_process_exits_2_with_one_line(tmp_path, cli_env):
     p = run_py(["testbed", "--population", "-5", "--out", str(tmp_path / "x")], cli_env,
                tmp_path)
-    out, err = p.communicate(timeout=120)
+    _, err = p.communicate(timeout=120)
     assert p.returncode == 2 and err.count("\n") == 1 and "population = -5" in err
     assert not (tmp_path / "x").exists()
 

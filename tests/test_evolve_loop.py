@@ -2,6 +2,7 @@
 post-evaluates on the documented fresh seeds and stops cleanly on a signal."""
 
 import io
+import itertools
 import os
 import signal
 
@@ -51,7 +52,7 @@ def test_elitism_never_loses_the_best_and_logbook_matches_the_population():
     res = evolve(BenchmarkObjective("rastrigin", 5), ga, 3, **quiet())
     st = res.state
     maxima = [rec["max"] for rec in res.logbook]
-    assert all(b >= a for a, b in zip(maxima, maxima[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(maxima))
     for g, rec in enumerate(res.logbook):
         f = st.fitness(g)
         assert rec["gen"] == g and rec["nevals"] == 20

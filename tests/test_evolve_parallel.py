@@ -56,15 +56,15 @@ def test_two_loky_workers_give_the_serial_result(objective, serial):
 
 def test_a_dask_local_cluster_on_loopback_gives_the_serial_result(objective, serial):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        with CountingEvaluator("dask", scheduler=cluster.scheduler_address,
-                               max_overhead=1.0) as ev:
-            assert ev.workers == 2
-            res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
-            # Work really ran in both worker processes.
-            ran = ev._client.run(lambda: __import__("os").getpid())
-            assert len(set(ran.values())) == 2
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)
+    with cluster, CountingEvaluator("dask", scheduler=cluster.scheduler_address,
+                                    max_overhead=1.0) as ev:
+        assert ev.workers == 2
+        res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
+        # Two worker processes answer the scheduler.
+        ran = ev._client.run(lambda: __import__("os").getpid())
+        assert len(set(ran.values())) == 2
     assert min(ev.chunk_counts) >= 2
     assert_same_run(res, serial)
 
@@ -94,9 +94,9 @@ def free_port():
 def test_a_scheduler_that_does_not_answer_is_a_one_line_error():
     pytest.importorskip("distributed")
     addr = f"tcp://127.0.0.1:{free_port()}"
-    with pytest.raises(ConfigError) as exc:
-        with Evaluator("dask", scheduler=addr, connect_timeout_s=2.0):
-            pass
+    with pytest.raises(ConfigError) as exc, Evaluator("dask", scheduler=addr,
+                                                      connect_timeout_s=2.0):
+        pass
     msg = str(exc.value)
     assert msg.startswith(f"scheduler = '{addr}': no Dask scheduler answered") and "\n" not in msg
 
@@ -108,13 +108,12 @@ def test_bad_backend_settings_are_config_errors():
         Evaluator("loky", jobs=0)
     with pytest.raises(ConfigError, match="scheduler is only used with backend 'dask' or 'ray'"):
         Evaluator("loky", scheduler="tcp://127.0.0.1:8786")
-    with pytest.raises(ConfigError, match=r"is not a Dask address; expected \[tcp://\]host:port"):
-        with Evaluator("dask", scheduler="tcp://"):
-            pass
+    with (pytest.raises(ConfigError, match=r"is not a Dask address; expected \[tcp://\]host:port"),
+          Evaluator("dask", scheduler="tcp://")):
+        pass
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed")
 def test_ray_backend_without_ray_says_how_to_install_it():
-    with pytest.raises(ConfigError, match=r"pip install 'heteroswarm\[ray\]'"):
-        with Evaluator("ray"):
-            pass
+    with pytest.raises(ConfigError, match=r"pip install 'heteroswarm\[ray\]'"), Evaluator("ray"):
+        pass

@@ -42,7 +42,8 @@ def test_config_toml_reloads_to_the_same_world(run):
 def test_parameter_csvs_have_iant_sims_columns_and_one_row_per_generation(run):
     d, _, res = run
     for name in ("best_parameters.csv", "mean_parameters.csv"):
-        rows = list(csv.reader(open(d / name)))
+        with open(d / name, newline="") as fh:
+            rows = list(csv.reader(fh))
         assert rows[0] == [*IANT13.names, "tagsCollected"]
         assert len(rows) == 1 + GA.generations
     best = pd.read_csv(d / "best_parameters.csv")
