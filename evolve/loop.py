@@ -452,12 +452,16 @@ class _Progress:
         rec = state.logbook[-1]
         t = state.timings[-1]
         if self.lines:
+            recent = [x["wall_s"] for x in state.timings[-5:]]
+            left = (self.total - state.generation) * sum(recent) / len(recent)
             print(f"generation {state.generation}/{self.total}: best {rec['max']:.4g} "
-                  f"mean {rec['avg']:.4g} ({t['evals_per_s']:.0f} evaluations/s)",
-                  file=self.stream, flush=True)
+                  f"mean {rec['avg']:.4g} ({t['evals_per_s']:.0f} evaluations/s, "
+                  f"about {left:.0f} s left)", file=self.stream, flush=True)
         else:
-            self.bar.set_postfix(best=f"{rec['max']:.4g}", mean=f"{rec['avg']:.4g}",
-                                 evals_s=f"{t['evals_per_s']:.0f}", refresh=False)
+            self.bar.set_postfix(ordered_dict={"best": f"{rec['max']:.4g}",
+                                               "mean": f"{rec['avg']:.4g}",
+                                               "evals/s": f"{t['evals_per_s']:.0f}"},
+                                 refresh=False)
             self.bar.update(state.generation - self.bar.n)
 
     def note(self, text: str) -> None:
@@ -539,11 +543,12 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
             with guard.deferred():
                 if directory is not None:
                     directory.save(state, objective, ga)
-        except Interrupted as exc:
+        except KeyboardInterrupt as exc:  # our Interrupted, or a worker's own Ctrl-C
+            signum = getattr(exc, "signum", signal.SIGINT)
             done = state.generation
-            bar.note(f"interrupted by signal {exc.signum}: {done} complete generation"
+            bar.note(f"interrupted by signal {signum}: {done} complete generation"
                      f"{'s' if done != 1 else ''} kept"
                      + (f" in {directory.path}; continue with --resume {directory.path}"
                         if directory else ""))
-            return EvolutionResult(state, exc.signum, directory.path if directory else None)
+            return EvolutionResult(state, signum, directory.path if directory else None)
     return EvolutionResult(state, None, directory.path if directory else None)

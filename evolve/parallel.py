@@ -25,9 +25,11 @@ process before the first fan-out, and once on every Dask worker.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
+import signal
 import threading
 import time
 from collections.abc import Sequence
@@ -121,6 +123,21 @@ def _check_dask_address(address: str) -> str:
     return address
 
 
+@contextlib.contextmanager
+def _sigint_ignored_by_children():
+    """Start worker processes with SIGINT ignored (the disposition survives exec), so a
+    Ctrl-C in the terminal stops the GA cleanly from the main process instead of
+    killing each worker with a traceback; they are shut down when the GA ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _connect_with_deadline(client_class, address: str, timeout_s: float):
     """``Client(address)``, giving up after about ``timeout_s`` even if name lookup hangs."""
     box: dict = {}
@@ -210,8 +227,10 @@ class Evaluator:
 
         if self.scheduler is None:
             n = (os.cpu_count() or 1) if self.jobs == -1 else self.jobs
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         host="127.0.0.1", dashboard_address=None)
+            with _sigint_ignored_by_children():
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                             processes=True, host="127.0.0.1",
+                                             dashboard_address=None)
             self._client = Client(self._cluster)
         else:
             addr = _check_dask_address(self.scheduler)

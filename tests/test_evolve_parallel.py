@@ -69,6 +69,15 @@ def test_a_dask_local_cluster_on_loopback_gives_the_serial_result(objective, ser
     assert_same_run(res, serial)
 
 
+def test_ray_gives_the_serial_result(objective, serial):
+    """Only where the optional Ray extra is installed."""
+    pytest.importorskip("ray")
+    with CountingEvaluator("ray", jobs=2, max_overhead=1.0) as ev:
+        res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
+    assert min(ev.chunk_counts) >= 2
+    assert_same_run(res, serial)
+
+
 def test_chunks_cover_every_task_once_and_respect_the_overhead_budget():
     for n, workers, task_s in [(100, 2, 0.02), (100, 2, 0.0001), (7, 4, 1.0), (1, 8, None),
                                (800, 16, 0.003)]:
