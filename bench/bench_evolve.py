@@ -66,7 +66,7 @@ def loop_overhead(population: int = 100, genes: int = 13, evaluations: int = 8,
     with tempfile.TemporaryDirectory() as tmp:
         res = evolve(BenchmarkObjective("sphere", genes), ga, 0, jobs=1,
                      run_dir=Path(tmp) / "run", progress=False, stream=io.StringIO())
-    loop = [t["loop_s"] for t in res.state.timings]
+    loop = [t["loop_s"] + t.get("write_s", 0.0) for t in res.state.timings]
     return {"mean_ms": 1e3 * statistics.fmean(loop), "first_ms": 1e3 * loop[1],
             "last_ms": 1e3 * loop[-1], "total_s": sum(loop)}
 
@@ -84,9 +84,9 @@ def paper_scale(objective, jobs: int = 2, generations: int = 4) -> dict:
     tim = res.state.timings
     steady = tim[1:]  # generation 0 includes starting the workers
     eval_s = statistics.median(t["eval_s"] for t in steady)
-    gen_wall = statistics.median(t["wall_s"] for t in steady)
+    gen_wall = statistics.median(t["wall_s"] + t.get("write_s", 0.0) for t in steady)
     startup = max(0.0, tim[0]["wall_s"] - gen_wall)
-    post = max(0.0, total - sum(t["wall_s"] for t in tim))
+    post = max(0.0, total - sum(t["wall_s"] + t.get("write_s", 0.0) for t in tim))
     loop = loop_overhead()
     full = ga_preset("iant2013").generations
     projected = startup + full * eval_s + loop["total_s"] + post

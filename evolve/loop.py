@@ -324,12 +324,15 @@ def run_generations(objective, ga: GASettings, state: GAState, evaluator: Evalua
                 "evals_per_s": scores.size / (t2 - t1) if t2 > t1 else float("nan"),
                 "overhead_fraction": evaluator.last_stats.overhead_fraction,
             })
-            if on_generation is not None:
-                on_generation(state)
             t3 = time.perf_counter()
-            # Everything but evaluation: variation, seeds, statistics, files.
+            # Outside evaluation: variation, seeds, statistics, hall of fame ...
             state.timings[-1]["loop_s"] = (t1 - t0) + (t3 - t2)
             state.timings[-1]["wall_s"] = t3 - t0
+            if on_generation is not None:
+                on_generation(state)
+                # ... and the files, known only after they are written (so the files
+                # carry it from the next generation's write on).
+                state.timings[-1]["write_s"] = time.perf_counter() - t3
         if report is not None:
             report(state)
 

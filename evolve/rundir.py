@@ -7,7 +7,10 @@
 ``checkpoint.pkl``       the whole GA state after the last complete generation
 ``generations.parquet``  one row per generation from the Logbook (fitness
                          avg/std/min/max, best individual and its SE) plus
-                         timings (the only columns that vary between runs)
+                         timings in seconds (the only columns that vary between
+                         runs): eval_s, loop_s (variation and bookkeeping),
+                         write_s (these files; NaN for the newest generation
+                         until the next write), wall_s (without write_s)
 ``evaluations.parquet``  one row per evaluated individual: generation,
                          individual, origin, parents, fitness and its SE, each
                          evaluation's score, the genome
@@ -70,7 +73,7 @@ BEST_JSON = "best.json"
 FILES = (CONFIG, GA, CHECKPOINT, GENERATIONS, EVALUATIONS, BEST_CSV, MEAN_CSV, POST, BEST_JSON)
 
 #: Columns of generations.parquet that hold timings (differ between identical runs).
-TIMING_COLUMNS = ("wall_s", "eval_s", "loop_s", "evals_per_s", "overhead_fraction")
+TIMING_COLUMNS = ("wall_s", "eval_s", "loop_s", "write_s", "evals_per_s", "overhead_fraction")
 
 
 def _versions() -> dict[str, str | None]:

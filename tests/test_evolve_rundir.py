@@ -89,6 +89,7 @@ def test_tables_have_one_row_per_generation_and_per_evaluated_individual(run):
     gens = pd.read_parquet(d / "generations.parquet")
     assert list(gens.generation) == list(range(GA.generations))
     assert set(TIMING_COLUMNS) <= set(gens.columns)
+    assert np.isfinite(gens[list(TIMING_COLUMNS)].to_numpy()).all()  # a finished run: all known
     assert list(gens.fitness_max) == [rec["max"] for rec in res.logbook]
     ev = pd.read_parquet(d / "evaluations.parquet")
     assert len(ev) == GA.population * GA.generations
