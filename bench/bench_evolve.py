@@ -10,6 +10,7 @@ Measured on whatever machine runs ``make bench``; nothing is asserted. Run alone
 from __future__ import annotations
 
 import io
+import os
 import statistics
 import sys
 import tempfile
@@ -35,7 +36,8 @@ TARGETS = {
 
 def evaluation_throughput(objective, jobs: int, population: int = 100, evaluations: int = 8,
                           generations: int = 3) -> dict:
-    """World runs per second over whole generations (after one untimed warm-up generation)."""
+    """World runs per second over whole generations (after one untimed warm-up
+    generation): the fastest of ``generations``."""
     root = as_seed_sequence(1)
     genomes = initial_population(objective, population, root)
     with Evaluator("loky", jobs=jobs) as ev:
@@ -49,7 +51,8 @@ def evaluation_throughput(objective, jobs: int, population: int = 100, evaluatio
             overheads.append(ev.last_stats.overhead_fraction)
             chunks.append(ev.last_stats.chunks)
     runs = population * evaluations
-    return {"evals_per_s": runs / statistics.median(walls),
+    # The fastest generation: the least disturbed by other work on a shared machine.
+    return {"evals_per_s": runs / min(walls),
             "overhead_fraction": statistics.median(overheads), "chunks": max(chunks)}
 
 
@@ -108,11 +111,18 @@ def paper_scale(objective, jobs: int = 2, generations: int = 4) -> dict:
 def run() -> dict:
     objective = ForagingObjective(load_config("iant-sim"))
     objective.warm()
-    one = evaluation_throughput(objective, 1)
-    two = evaluation_throughput(objective, 2)
+    load = os.getloadavg()[0]
+    # Interleaved, best of two rounds each, so that a burst of other load on the
+    # machine does not land on one side of the comparison only.
+    rounds = [(evaluation_throughput(objective, 1), evaluation_throughput(objective, 2))
+              for _ in range(2)]
+    one = max((r[0] for r in rounds), key=lambda r: r["evals_per_s"])
+    two = max((r[1] for r in rounds), key=lambda r: r["evals_per_s"])
     scale = paper_scale(objective, jobs=2)
     return {
         "preset": "iant-sim (90 x 90 cells, 6 robots, 256 tags, 6750 ticks)",
+        "cpus": os.cpu_count(),
+        "load_average_at_start": load,
         "evals_per_s_1_worker": one["evals_per_s"],
         "evals_per_s_2_workers": two["evals_per_s"],
         "speedup_2_workers": two["evals_per_s"] / one["evals_per_s"],
@@ -126,6 +136,8 @@ def run() -> dict:
 def format_table(res: dict) -> str:
     s = res["paper_scale_iant2013"]
     rows = [
+        ("machine", (f"{res['cpus']} CPUs, load average {res['load_average_at_start']:.2f} "
+                    "at start (other work lowers the speed-up)")),
         ("evaluations/s, 1 worker (iant-sim)", f"{res['evals_per_s_1_worker']:.0f} runs/s"),
         ("evaluations/s, 2 workers", f"{res['evals_per_s_2_workers']:.0f} runs/s"),
         ("speed-up, 2 workers (target >= 1.8)", f"{res['speedup_2_workers']:.2f}x"),
