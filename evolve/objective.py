@@ -42,6 +42,8 @@ class Objective(Protocol):
     fitness_column: str
     #: True if scores do not depend on the seeds (one post-evaluation suffices).
     deterministic: bool
+    #: What one score measures, for reports (e.g. "tags collected per run").
+    unit: str
 
     def random(self, rng: np.random.Generator) -> np.ndarray:
         """A random genome (for the initial population)."""
@@ -68,6 +70,7 @@ class ForagingObjective:
     """
 
     deterministic = False
+    unit = "tags collected per run"
 
     def __init__(self, config: Config):
         self.config = config
@@ -132,6 +135,7 @@ class BenchmarkObjective:
 
     deterministic = True
     fitness_column = "fitness"
+    unit = "minus the benchmark function"
 
     def __init__(self, function: str = "sphere", dim: int = 5):
         if function not in _BENCHMARKS:

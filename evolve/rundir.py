@@ -323,7 +323,11 @@ class RunDirectory:
             [f[b] for f, b in zip(fit, best)], col))
         atomic_write_text(self.file(MEAN_CSV), parameter_rows_csv(
             state.names, [g.mean(axis=0) for g in state.genomes], [f.mean() for f in fit], col))
-        if state.post is not None:
+        if state.post is None:
+            # An extended run is unfinished again: its old result no longer applies.
+            for name in (BEST_JSON, POST):
+                self.file(name).unlink(missing_ok=True)
+        else:
             write_parquet(post_frame(state.post), self.file(POST), meta)
             atomic_write_text(self.file(BEST_JSON),
                               json.dumps(_json_safe(best_document(state, objective)),
@@ -351,8 +355,7 @@ def best_document(state, objective) -> dict[str, Any]:
     def as_dict(vec):
         return {n: float(v) for n, v in zip(names, vec)}
 
-    unit = ("tags collected per run" if getattr(objective, "config", None) is not None
-            else "objective score")
+    unit = getattr(objective, "unit", "objective score")
     doc: dict[str, Any] = {}
     controller = getattr(objective, "controller", None)
     if controller is not None:
