@@ -57,6 +57,29 @@ class FirmwareLink:
             raise FirmwareTimeout(f"no reply to {line!r} within {self.timeout} s")
         return reply
 
+    def command_many(self, lines, depth: int = 4) -> list[str]:
+        """Send lines ``depth`` at a time and return their replies in order.
+
+        The firmware handles one line at a time and its receive buffer holds
+        64 bytes, so keep ``depth`` short lines (at most 63 bytes together) in
+        flight: the next request then arrives while the firmware computes.
+        """
+        replies: list[str] = []
+        lines = list(lines)
+        for i in range(0, len(lines), depth):
+            chunk = [ln.encode("ascii") if isinstance(ln, str) else ln for ln in lines[i:i + depth]]
+            data = b"".join(c + b"\n" for c in chunk)
+            if len(data) > 63:
+                raise ValueError(f"{len(data)} bytes in flight would overflow the firmware's buffer")
+            self.ser.write(data)
+            self.ser.flush()
+            for c in chunk:
+                reply = self.readline()
+                if reply is None:
+                    raise FirmwareTimeout(f"no reply to {c!r} within {self.timeout} s")
+                replies.append(reply)
+        return replies
+
     def drain(self) -> None:
         """Drop whatever has arrived and not been read."""
         self.ser.reset_input_buffer()

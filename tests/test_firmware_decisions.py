@@ -21,8 +21,8 @@ KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
 
 def compare(link, rule_set, values, seed, per_kind, tmax=60):
     """Interleave ``per_kind`` decisions of each kind, in a random order, on the
-    firmware and in the kernel; return per kind (count, mismatches, worst |angle
-    difference|) and how many answers were 'yes' (for turns: the largest |angle|)."""
+    firmware and in the kernel; return per kind [count, mismatches, worst |angle
+    difference|, 'yes' answers (for turns: the largest |angle|)]."""
     link.set_parameters(pr.parameters_line(rule_set, values))
     v64 = pr.robot_values(rule_set, values).astype(np.float64)  # what the robot holds
     link.seed(seed)
@@ -30,34 +30,36 @@ def compare(link, rule_set, values, seed, per_kind, tmax=60):
     g = np.random.default_rng(seed)
     order = np.repeat(np.arange(len(KINDS)), per_kind)
     g.shuffle(order)
-    stats = {k: [0, 0, 0.0, 0] for k in KINDS}
     cid = rule_set.id
+    requests = []
     for k in order:
         kind = KINDS[k]
+        if kind in ("travel", "turn"):
+            args = (int(g.integers(0, 3)),)
+            if kind == "turn":
+                args += (int(g.integers(1 if cid == IANT13.id else 0, tmax)),)
+        elif kind == "search":
+            args = ()
+        else:
+            args = (int(g.integers(-1, 9)),)
+        requests.append((kind, args))
+    replies = link.command_many(",".join([kind, *map(str, args)]) for kind, args in requests)
+    fns = {"travel": dk.travel_giveup, "search": dk.search_giveup, "turn": dk.turn_angle,
+           "lay": dk.lay_pheromone, "fidelity": dk.site_fidelity, "follow": dk.follow_pheromone}
+    stats = {k: [0, 0, 0.0, 0] for k in KINDS}
+    for (kind, args), reply in zip(requests, replies):
+        name, value = reply.split(",")
+        assert name == kind, reply
+        want = fns[kind](cid, v64, st, 0, *args)  # the kernel, in the same order
         s = stats[kind]
         s[0] += 1
         if kind == "turn":
-            inf = int(g.integers(0, 3))
-            t = int(g.integers(1 if cid == IANT13.id else 0, tmax))
-            got = float(link.ask(f"turn,{inf},{t}", "turn")[0])
-            s[2] = max(s[2], abs(got - dk.turn_angle(cid, v64, st, 0, inf, t)))
-            s[3] = max(s[3], abs(got))
-            continue
-        if kind == "travel":
-            inf = int(g.integers(0, 3))
-            got = link.ask_bool(f"travel,{inf}", "travel")
-            want = dk.travel_giveup(cid, v64, st, 0, inf)
-        elif kind == "search":
-            got = link.ask_bool("search", "search")
-            want = dk.search_giveup(cid, v64, st, 0)
+            s[2] = max(s[2], abs(float(value) - want))
+            s[3] = max(s[3], abs(float(value)))
         else:
-            n = int(g.integers(-1, 9))
-            got = link.ask_bool(f"{kind},{n}", kind)
-            fn = {"lay": dk.lay_pheromone, "fidelity": dk.site_fidelity,
-                  "follow": dk.follow_pheromone}[kind]
-            want = fn(cid, v64, st, 0, n)
-        s[1] += got != want
-        s[3] += bool(want)
+            assert value in ("0", "1"), reply
+            s[1] += (value == "1") != bool(want)
+            s[3] += bool(want)
     # both streams are still in step
     assert link.ask_bool("search", "search") == dk.search_giveup(cid, v64, st, 0)
     return stats

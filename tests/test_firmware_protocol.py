@@ -250,3 +250,13 @@ def test_link_errors_are_raised(uno):
         uno.link.set_parameters("parameters,1")
     with pytest.raises(FirmwareError):
         uno.link.ask("travel,7", "travel")
+
+
+def test_long_lines_after_idle_are_answered(uno):
+    """Lines longer than the UART's 64-byte FIFO, sent after the firmware has
+    been idle (asleep) a while, arrive whole and get their reply."""
+    import time
+
+    for n in (100, 200, 300, 130):
+        time.sleep(0.2)
+        assert uno.link.command("x" * n) == "error,unknown command", n

@@ -101,9 +101,15 @@ static const char *eeprom_path;
 static const char *link_path;
 static volatile sig_atomic_t want_reset, want_exit;
 static int realtime;
-static avr_cycle_count_t last_activity; /* cycle of the last byte either way */
+static avr_cycle_count_t last_activity; /* cycle of the last byte read, fed or sent */
 static struct timespec t_start;
 static FILE *pins_log;
+static avr_cycle_count_t last_service; /* cycle of the last service() */
+static int service_now;                /* set by on_sleep: service after this step */
+/* Service the pty every 100 us of simulated time (a byte at 57600 baud takes
+ * 174 us): often enough for the link, rarely enough that the syscalls do not
+ * dominate while the AVR sleeps in short steps. */
+#define SERVICE_CYCLES 1600
 
 static void on_signal(int sig) {
   if (sig == SIGUSR1)
@@ -190,12 +196,14 @@ static void eeprom_io(int save) {
 /* Move bytes between the pty and the queues; feed the UART while it has room. */
 static void service(void) {
   uint8_t buf[512];
+  last_service = avr->cycle;
   for (;;) {
     ssize_t r = read(master, buf, sizeof buf);
     if (r <= 0) break;
     for (ssize_t i = 0; i < r; i++) q_put(&to_avr, buf[i]);
     last_activity = avr->cycle;
   }
+  if (xon && q_len(&to_avr)) last_activity = avr->cycle; /* the UART is busy from here */
   while (xon && q_len(&to_avr)) avr_raise_irq(uart_in, q_get(&to_avr));
   while (q_len(&from_avr)) {
     size_t n = 0;
@@ -212,19 +220,29 @@ static void service(void) {
   }
 }
 
-/* Called by simavr while the AVR sleeps for how_long cycles. Quiet for a
- * while and nothing queued: wait for input (up to the sleep's length) so an
- * idle firmware costs no CPU; otherwise go on at once. */
+/* Called by simavr while the AVR sleeps for how_long cycles (simulated time
+ * moves on by that much whatever we do here). With --rt, wait that long in
+ * wall time. Otherwise, when the link has been quiet for 20 ms of simulated
+ * time and nothing is queued, the firmware is idle waiting for a command:
+ * wait for input for up to 5 ms of wall time, so an idle firmware costs
+ * almost no CPU; simulated time then runs slower than wall time while
+ * nothing happens, which the firmware cannot tell. */
 static void on_sleep(avr_t *a, avr_cycle_count_t how_long) {
   uint64_t usec = avr_cycles_to_usec(a, how_long);
   int quiet = a->cycle - last_activity > avr_usec_to_cycles(a, 20000) && !q_len(&to_avr) &&
               !q_len(&from_avr);
-  if ((realtime || quiet) && !want_exit && !want_reset) {
+  if (!want_exit && !want_reset && (realtime || quiet)) {
+    if (!realtime) usec = 5000;
     struct pollfd p = {.fd = master, .events = POLLIN};
     struct timespec ts = {(time_t)(usec / 1000000), (long)(usec % 1000000) * 1000};
     ppoll(&p, 1, &ts, NULL);
+    service_now = 1; /* input that woke us goes in as soon as this sleep ends */
+  } else if (a->cycle - last_service >= SERVICE_CYCLES) {
+    service_now = 1;
   }
-  service(); /* input that woke us goes in now, not a few hundred sleeps later */
+  /* Not service() here: simavr adds how_long to the clock after this returns,
+   * so a byte fed now would be due at once with the next few, faster than
+   * any UART, and overrun the firmware's receive buffer. */
 }
 
 static void usage(void) {
@@ -343,8 +361,11 @@ int main(int argc, char **argv) {
       status = 2;
       break;
     }
-    if ((i & 4095) == 0) {
+    if (service_now || ((i & 255) == 0 && avr->cycle - last_service >= SERVICE_CYCLES)) {
+      service_now = 0;
       service();
+    }
+    if ((i & 4095) == 0) {
       if (want_reset) {
         want_reset = 0;
         eeprom_io(1);

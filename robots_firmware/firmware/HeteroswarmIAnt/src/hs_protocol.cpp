@@ -3,7 +3,9 @@
  */
 #include "hs_protocol.h"
 
+#include <avr/interrupt.h>
 #include <avr/pgmspace.h>
+#include <avr/sleep.h>
 #include <string.h>
 
 #include "hs_mem.h"
@@ -51,6 +53,18 @@ void HsProtocol::poll() {
     }
     line_[len_++] = (char)c;
   }
+  /* Nothing waiting: sleep until the next interrupt (a received byte, the
+   * millis() timer). Checked with interrupts off, so a byte arriving between
+   * the check and the sleep still wakes it (sei takes effect after sleep). */
+  set_sleep_mode(SLEEP_MODE_IDLE);
+  cli();
+  if (io_.available() <= 0) {
+    sleep_enable();
+    sei();
+    sleep_cpu();
+    sleep_disable();
+  }
+  sei();
 }
 
 void HsProtocol::split() {

@@ -21,7 +21,8 @@ class HsProtocol {
       : io_(io), hw_(hw), board_(board), link_(link) {}
   /* Load the parameters (EEPROM or defaults), seed 0, announce "ready". */
   void begin();
-  /* Read what has arrived; run each complete line. Never blocks. */
+  /* Read what has arrived and run each complete line; then, with nothing
+   * left to read, sleep (idle mode) until the next interrupt. */
   void poll();
 
  private:
