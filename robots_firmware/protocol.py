@@ -27,6 +27,7 @@ the command table.
 
 from __future__ import annotations
 
+import math
 import zlib
 from decimal import ROUND_CEILING, ROUND_FLOOR, ROUND_HALF_EVEN, Decimal
 from fractions import Fraction
@@ -37,19 +38,19 @@ from abm.errors import ConfigError
 from abm.params import RuleSet
 
 __all__ = [
-    "MAX_LINE",
-    "MAX_FIELD",
-    "MAX_SIG_DIGITS",
-    "MAX_DECIMALS",
     "BAUD",
-    "format_decimal",
+    "MAX_DECIMALS",
+    "MAX_FIELD",
+    "MAX_LINE",
+    "MAX_SIG_DIGITS",
+    "crc32_values",
     "decimal_to_f32",
+    "format_decimal",
     "format_f32",
     "format_ff",
-    "crc32_values",
+    "parameters_line",
     "robot_decimals",
     "robot_values",
-    "parameters_line",
 ]
 
 #: Longest command line the firmware accepts, without its line ending (bytes).
@@ -91,7 +92,7 @@ def format_decimal(value: float, low: float | None = None, high: float | None = 
     genes to their bounds, so values exactly at a bound are common).
     """
     v = float(value)
-    if v != v or v in (float("inf"), float("-inf")):
+    if not math.isfinite(v):
         raise ConfigError(f"cannot export {v!r}: not a finite number")
     d = Decimal(v)
     r = _round(d, ROUND_HALF_EVEN)

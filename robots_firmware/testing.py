@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Self
 
 from robots_firmware.link import FirmwareLink
 
@@ -48,7 +49,7 @@ def build(extra_args: tuple[str, ...] = ()) -> Path:
     if shutil.which("make") is None:
         raise FirmwareBuildError("make is not installed; the firmware tests need make and the AVR toolchain")
     cmd = ["make", "-C", str(HERE), f"PYTHON={sys.executable}", *extra_args]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise FirmwareBuildError(
             "building the firmware failed (is the AVR toolchain installed? run "
@@ -85,7 +86,7 @@ class SimulatedBoard:
         self.link: FirmwareLink | None = None
 
     # -- process ------------------------------------------------------------
-    def start(self) -> "SimulatedBoard":
+    def start(self) -> Self:
         if not HARNESS.is_file() or not self.elf.is_file():
             raise FirmwareBuildError(
                 f"missing {HARNESS if not HARNESS.is_file() else self.elf}; run "
@@ -152,7 +153,7 @@ class SimulatedBoard:
         self.stop()
         self._tmp.cleanup()
 
-    def __enter__(self) -> "SimulatedBoard":
+    def __enter__(self) -> Self:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -134,7 +134,7 @@ def test_header_has_schema_names_values_and_crc(name):
     vec = rs.random(g)
     text = ex.render_header(rs, vec, {"source": "x */ y"})
     assert "x * / y" in text  # a provenance string cannot end the comment
-    consts = re.findall(r"^const float (\w+)\s*=\s*(-?[\d.]+)f;", text, flags=re.M)
+    consts = re.findall(r"^const float (\w+)\s*=\s*(-?[\d.]+)f;", text, flags=re.MULTILINE)
     assert [n for n, _ in consts] == list(rs.names)
     line_vals = ex.render_line(rs, vec).strip().split(",")[1:]
     f32 = [pr.decimal_to_f32(v) for _, v in consts]

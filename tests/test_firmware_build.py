@@ -14,8 +14,12 @@ from abm.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
 from robots_firmware import sizes
+from robots_firmware import testing as fw
 from robots_firmware.headers import render_default_params_header
-from robots_firmware.testing import BUILD, HERE, SimulatedBoard, firmware_build  # noqa: F401
+from robots_firmware.testing import BUILD, HERE, SimulatedBoard
+
+# fixtures shared by the firmware tests (robots_firmware/testing.py)
+firmware_build = fw.firmware_build
 
 # From the datasheets, minus the Arduino bootloaders (optiboot 0.5 KiB, the
 # Mega's stk500v2 8 KiB): (flash bytes, SRAM bytes, avr-objdump architecture).
@@ -63,7 +67,7 @@ def parse_schema_header(text):
         lows = re.search(rf"hs_{rs.name}_low\[(\d+)\] PROGMEM = {{ (.*?) }};", text)
         highs = re.search(rf"hs_{rs.name}_high\[(\d+)\] PROGMEM = {{ (.*?) }};", text)
         names = re.search(rf'hs_{rs.name}_names\[\] PROGMEM = "(.*?)";', text).group(1)
-        f = lambda m: [pr.decimal_to_f32(v.rstrip("f")) for v in m.group(2).split(", ")]  # noqa: E731
+        f = lambda m: [pr.decimal_to_f32(v.rstrip("f")) for v in m.group(2).split(", ")]
         out[rs.name] = (idx, f(lows), f(highs), names.split("\\0")[:-1],
                         int(re.search(rf"#define HS_{up}_COUNT (\d+)", text).group(1)),
                         int(re.search(rf"#define HS_RULESET_{up} (\d+)", text).group(1)))

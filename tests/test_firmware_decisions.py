@@ -10,11 +10,15 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-import abm.rng as rng
+from abm import rng
 from abm.kernels import decisions as dk
 from abm.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import protocol as pr
-from robots_firmware.testing import SimulatedBoard, firmware_build  # noqa: F401
+from robots_firmware import testing as fw
+from robots_firmware.testing import SimulatedBoard
+
+# fixtures shared by the firmware tests (robots_firmware/testing.py)
+firmware_build = fw.firmware_build
 
 KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
 

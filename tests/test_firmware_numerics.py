@@ -14,11 +14,15 @@ from decimal import Decimal, getcontext
 import numpy as np
 import pytest
 
-import abm.rng as rng
+from abm import rng
 from abm.kernels import decisions as dk
-from abm.params import CPFA7, IANT13, RULE_SETS
+from abm.params import IANT13, RULE_SETS
 from robots_firmware import protocol as pr
-from robots_firmware.testing import firmware_build, hostcheck  # noqa: F401 (fixtures)
+from robots_firmware import testing as fw
+
+# fixtures shared by the firmware tests (robots_firmware/testing.py)
+firmware_build = fw.firmware_build
+hostcheck = fw.hostcheck
 
 getcontext().prec = 60
 PI = Decimal("3.14159265358979323846264338327950288419716939937510582097494")
@@ -179,7 +183,7 @@ def test_a_float32_decider_would_be_caught(hostcheck):
     vec = IANT13.defaults()
     for rate, want in [(u, False), (np.nextafter(np.float32(u), np.float32(1)), True)]:
         vec[IANT13.index("searchGiveupRate")] = rate
-        assert hostcheck.ask(f"params 0 " + " ".join(hostcheck.hex(x) for x in vec.astype(np.float32))) == "ok"
+        assert hostcheck.ask("params 0 " + " ".join(hostcheck.hex(x) for x in vec.astype(np.float32))) == "ok"
         assert hostcheck.ask(f"seed {seed}") == "ok"
         assert (hostcheck.ask("search") == "1") is want
     # a linear-rule tie that float32 arithmetic gets wrong half of the time
@@ -190,7 +194,7 @@ def test_a_float32_decider_would_be_caught(hostcheck):
         vec[IANT13.index("densityThreshold")] = 3.0
         vec[IANT13.index("densityConstant")] = float(np.float32(u - 1.0 / 3.0))
         v32 = vec.astype(np.float32)
-        assert hostcheck.ask(f"params 0 " + " ".join(hostcheck.hex(x) for x in v32)) == "ok"
+        assert hostcheck.ask("params 0 " + " ".join(hostcheck.hex(x) for x in v32)) == "ok"
         assert hostcheck.ask(f"seed {seed}") == "ok"
         st = rng.streams_array([rng.decision_stream(seed)])
         kernel = dk.lay_pheromone(0, v32.astype(np.float64), st, 0, 1)

@@ -13,8 +13,14 @@ import pytest
 from abm.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
+from robots_firmware import testing as fw
 from robots_firmware.link import FirmwareError
-from robots_firmware.testing import SimulatedBoard, firmware_build, fresh_uno, uno  # noqa: F401
+from robots_firmware.testing import SimulatedBoard
+
+# fixtures shared by the firmware tests (robots_firmware/testing.py)
+firmware_build = fw.firmware_build
+fresh_uno = fw.fresh_uno
+uno = fw.uno
 
 
 def param_sets(rule_set, seed=0):
@@ -179,7 +185,7 @@ def test_corrupt_eeprom_falls_back_to_the_defaults(fresh_uno, where):
     default_crc = board.link.status()[2]
     assert board.link.command(pr.parameters_line(IANT13, IANT13.random(np.random.default_rng(13)))) == "ok"
     board.stop()
-    rs, values, crc, img = eeprom_record(board)
+    rs, _, _, img = eeprom_record(board)
     img = bytearray(img)
     offset = {"crc": 4 + 4 * rs.size + 1, "value": 4 + 5, "magic": 0, "rule set id": 3}[where]
     img[offset] ^= 0x01 if where == "rule set id" else 0x5A

@@ -15,8 +15,12 @@ from abm.kernels.state import C_DELIVERIES
 from abm.reference import StreamDecider, run_reference
 from abm.rng import PCG32
 from abm.world import build_world
+from robots_firmware import testing as fw
 from robots_firmware.serial_decider import SerialDecider, robot_parameters
-from robots_firmware.testing import SimulatedBoard, firmware_build  # noqa: F401
+from robots_firmware.testing import SimulatedBoard
+
+# fixtures shared by the firmware tests (robots_firmware/testing.py)
+firmware_build = fw.firmware_build
 
 ROBOT = 0  # the robot whose controller runs on the (simulated) Arduino
 
@@ -70,7 +74,7 @@ def test_a_differently_seeded_firmware_robot_diverges(firmware_build):
     """The comparison can fail: the firmware seeded with another number does not
     reproduce the kernel's run."""
     cfg, kernel_world, ref_world = worlds("iant13", 3, {"duration_s": 600.0})
-    want, want_trace = kernel_run(kernel_world)
+    _, want_trace = kernel_run(kernel_world)
     with SimulatedBoard("uno") as board:
-        got, trace, _ = hil_run(board, cfg, ref_world, seed32=int(ref_world.decision_seeds[ROBOT]) ^ 1)
+        _, trace, _ = hil_run(board, cfg, ref_world, seed32=int(ref_world.decision_seeds[ROBOT]) ^ 1)
     assert not np.array_equal(trace, want_trace)
