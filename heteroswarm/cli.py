@@ -92,14 +92,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="progress bar on stderr (default: when it is a terminal)")
     sim.set_defaults(func=cmd_simulate)
 
-    demo = sub.add_parser("demo", help="the main job on the default: the test bed with and "
-                                       "without the drone",
-                          description="Simulate the paper's test bed (1 x 32 and 4 x 8 tags) "
-                                      "with and without the drone and print the comparison.")
-    demo.add_argument("--replicates", type=_positive_int, default=20, metavar="N")
-    demo.add_argument("--seed", type=_seed, default=0, metavar="S")
-    demo.add_argument("--jobs", type=_jobs, default=-1, metavar="J")
-    demo.set_defaults(func=cmd_demo)
+    from evolve.command import register as register_evolve
+    from evolve.demo import register as register_demo
+
+    register_evolve(sub)
+    register_demo(sub)
 
     cfg = sub.add_parser("config", help="print the resolved config as TOML",
                          description="Print a preset or TOML file with overrides applied, "
@@ -118,18 +115,6 @@ def _load(args):
 def cmd_config(args) -> int:
     cfg = _load(args)
     sys.stdout.write(f"# config_hash = {cfg.config_hash()}\n{cfg.to_toml()}")
-    return 0
-
-
-def cmd_demo(args) -> int:
-    from abm.config import load_config
-    from analysis.compare import comparison_table, drone_comparison, format_comparison
-
-    cfg = load_config("testbed")
-    runs = drone_comparison(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs)
-    print(f"The paper's test bed ({cfg['robots.count']} iAnts, {cfg['duration_s'] / 60:.0f} min, "
-          f"{cfg['tags.count']} tags), {args.replicates} replicates, seed {args.seed}:")
-    print(format_comparison(comparison_table(runs)))
     return 0
 
 

@@ -77,3 +77,10 @@ def test_malformed_toml_and_parameter_files(tmp_path, cli_env):
         assert p.returncode == 2 and message in p.stderr, p.stderr
         assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
         assert not out.exists()
+
+
+@pytest.mark.parametrize("command,option", [("evolve", "--resume"), ("demo", "--replicates"),
+                                            ("simulate", "--trace"), ("config", "--params")])
+def test_every_subcommand_is_wired(command, option, tmp_path, cli_env):
+    p = run_cli([command, "--help"], cli_env, tmp_path)
+    assert p.returncode == 0 and option in p.stdout

@@ -100,3 +100,14 @@ def test_parquet_round_trip_with_provenance(tmp_path, cfg):
     assert [list(x) for x in back["delivery_times_s"]] == runs["delivery_times_s"].tolist()
     assert read_metadata(path)["config_hash"] == cfg.config_hash()
     assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_written_files_get_the_umask_mode_not_0600(tmp_path):
+    import os
+
+    from abm.io import atomic_write_text
+
+    atomic_write_text(tmp_path / "f.txt", "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "f.txt").stat().st_mode & 0o777 == 0o666 & ~mask
