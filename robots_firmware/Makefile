@@ -4,8 +4,10 @@
 #
 #   make -C robots_firmware            headers, firmware for every board, harness, sizes
 #   make -C robots_firmware deps       apt-get install the toolchain if anything is missing
+#                                      (the other targets do this themselves when needed)
 #   make -C robots_firmware PARAMS=runs/x   compile a run's parameters in as the defaults
 #   make -C robots_firmware flash-uno PORT=/dev/ttyACM0   upload with avrdude
+#   make -C robots_firmware sizes      flash and RAM use against the boards' limits
 #
 # Boards: uno (ATmega328P, link = hardware Serial, as tested in simavr),
 # mega (ATmega2560, hardware Serial) and uno-robot (ATmega328P, link =
@@ -33,7 +35,8 @@ AR := avr-gcc-ar
 OBJCOPY := avr-objcopy
 HOSTCC ?= cc
 
-APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 gcc make
+APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 \
+	gcc libc6-dev make
 AVRDUDE ?= avrdude
 PORT ?= /dev/ttyACM0
 
@@ -74,7 +77,7 @@ HEX_FILES := $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
 # Headers first, in their own make run, so that the compile step sees their
 # final timestamps.
 all: headers
-	@$(MAKE) --no-print-directory _firmware harness $(HOSTCHECK) _sizes
+	@$(MAKE) --no-print-directory _firmware $(HARNESS) $(HOSTCHECK) _sizes
 firmware: headers
 	@$(MAKE) --no-print-directory _firmware
 sizes: headers
@@ -89,16 +92,23 @@ deps:
 	if [ -z "$$missing" ]; then echo "AVR toolchain and simavr: all installed"; exit 0; fi; \
 	if ! command -v apt-get >/dev/null 2>&1; then \
 	  echo "error: missing$$missing and no apt-get here; install them by hand" >&2; exit 1; fi; \
-	SUDO=""; if [ "$$(id -u)" != 0 ]; then SUDO=sudo; fi; \
+	SUDO=""; if [ "$$(id -u)" != 0 ]; then SUDO=sudo; \
+	  command -v sudo >/dev/null 2>&1 || { echo "error: missing$$missing; run as root or install sudo" >&2; exit 1; }; fi; \
 	echo "installing:$$missing"; \
 	$$SUDO apt-get update && $$SUDO env DEBIAN_FRONTEND=noninteractive \
 	  apt-get install -y --no-install-recommends $$missing
 
-# A quick check before building: say what is missing instead of a cryptic failure.
+# Before building: when a tool is missing, install it (deps), then check
+# again and say what is still missing instead of failing cryptically later.
+TOOLS_OK = command -v $(CC) >/dev/null 2>&1 && command -v $(CXX) >/dev/null 2>&1 && \
+	command -v $(OBJCOPY) >/dev/null 2>&1 && command -v $(HOSTCC) >/dev/null 2>&1 && \
+	test -f $(CORE)/Arduino.h && test -f /usr/include/simavr/sim_avr.h
 check-tools:
+	@$(TOOLS_OK) || $(MAKE) --no-print-directory deps
 	@for t in $(CC) $(CXX) $(OBJCOPY) $(HOSTCC); do command -v $$t >/dev/null 2>&1 || \
 	  { echo "error: $$t not found; run 'make -C robots_firmware deps'" >&2; exit 1; }; done; \
-	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }
+	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }; \
+	test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
 
 # The generator rewrites a header only when its text changes, so this runs
 # every time without forcing rebuilds.
@@ -154,9 +164,9 @@ endef
 $(foreach b,$(BOARDS),$(eval $(call BOARD_RULES,$(b))))
 
 # The simavr harness is GPL-3.0-or-later (it links libsimavr): a test tool only.
-harness: $(HARNESS)
+harness: check-tools
+	@$(MAKE) --no-print-directory $(HARNESS)
 $(HARNESS): $(HARNESS_SRC)
-	@test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
 	@mkdir -p $(@D)
 	$(HOSTCC) -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lpthread -lutil
 
