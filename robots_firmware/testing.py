@@ -78,6 +78,7 @@ class SimulatedBoard:
         self._tmp = tempfile.TemporaryDirectory(prefix="hs_simavr_")
         self.eeprom = Path(eeprom) if eeprom else Path(self._tmp.name) / "eeprom.bin"
         self.pty_link = Path(self._tmp.name) / "uart0"
+        self.log = Path(self._tmp.name) / "harness.log"
         self.realtime = realtime
         self.pins = Path(pins) if pins else None
         self.max_seconds = max_seconds
@@ -99,15 +100,16 @@ class SimulatedBoard:
             cmd.append("--rt")
         if self.pins:
             cmd += ["--pins", str(self.pins)]
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # simavr prints a few lines of its own; ours is "pty /dev/pts/N"
-        line = self.proc.stdout.readline()
-        while line and not line.startswith("pty "):
-            line = self.proc.stdout.readline()
-        if not line.startswith("pty "):
-            err = self.proc.stderr.read() if self.proc.poll() is not None else ""
-            self.stop()
-            raise FirmwareBuildError(f"the simavr harness did not start: {line!r} {err}")
+        # the harness's output goes to a file: an unread pipe could fill and stall it
+        with open(self.log, "wb") as out:
+            self.proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + self.timeout
+        while not any(ln.startswith("pty ") for ln in self.log_text().splitlines()):
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                text = self.log_text()
+                self.stop()
+                raise FirmwareBuildError(f"the simavr harness did not start:\n{text[-2000:]}")
+            time.sleep(0.005)
         self.link = FirmwareLink(str(self.pty_link), timeout=self.timeout)
         self.link.handshake()
         return self
@@ -125,10 +127,14 @@ class SimulatedBoard:
                 except subprocess.TimeoutExpired:
                     self.proc.kill()
                     self.proc.wait()
-            for stream in (self.proc.stdout, self.proc.stderr):
-                if stream:
-                    stream.close()
             self.proc = None
+
+    def log_text(self) -> str:
+        """What the harness has printed (simavr's messages and ours)."""
+        try:
+            return self.log.read_text(errors="replace")
+        except FileNotFoundError:
+            return ""
 
     def power_cycle(self) -> None:
         """Switch off (EEPROM image saved) and on again: a cold start."""
