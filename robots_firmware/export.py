@@ -100,6 +100,20 @@ def _comment(text: str) -> str:
     return re.sub(r"[^\x20-\x7e]", "?", str(text)).replace("*/", "* /")
 
 
+def _flat_provenance(prov: dict[str, Any], width: int = 100) -> list[tuple[str, str]]:
+    """(key, JSON text) pairs, nested dicts one level flattened, long values cut
+    (the JSON export keeps them whole)."""
+    out = []
+    for key, val in sorted(prov.items()):
+        items = sorted(val.items()) if isinstance(val, dict) else [(None, val)]
+        for sub, v in items:
+            text = json.dumps(v, sort_keys=True)
+            if len(text) > width:
+                text = text[: width - 3] + "..."
+            out.append((key if sub is None else f"{key}.{sub}", text))
+    return out
+
+
 def render_header(rule_set: RuleSet, values, provenance: dict[str, Any] | None = None) -> str:
     """The C header of ``values`` for the firmware (see module docstring).
 
@@ -116,8 +130,8 @@ def render_header(rule_set: RuleSet, values, provenance: dict[str, Any] | None =
          " from the schema in abm/params.py: do not edit."),
         f" * Rule set: {rule_set.name}: {_comment(rule_set.description)}",
     ]
-    for key, val in sorted((provenance or {}).items()):
-        lines.append(f" * {_comment(key)}: {_comment(json.dumps(val, sort_keys=True))}")
+    for key, val in _flat_provenance(provenance or {}):
+        lines.append(f" * {_comment(key)}: {_comment(val)}")
     lines += [
         " */",
         "#ifndef HS_GENERATED_PARAMS_H",
