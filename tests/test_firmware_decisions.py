@@ -120,3 +120,26 @@ def test_wide_turns_were_exercised(results):
     arithmetic would be off by about 1e-5 rad."""
     assert results["iant13 highs"]["turn"][3] > 4 * np.pi
     assert results["cpfa7 highs"]["turn"][3] == pytest.approx(np.pi)  # clipped
+
+
+def test_near_ties_decide_like_the_kernel(firmware_build):
+    """Probabilities built to sit within float32 rounding of the first draw:
+    the AVR still answers as the float64 kernel, where plain float32
+    arithmetic would not (the host-built check counts those)."""
+    answers, naive_wrong = [], 0
+    with SimulatedBoard("uno") as board:
+        for seed in range(40):
+            u = rng.PCG32(*rng.decision_stream(seed)).uniform()
+            vec = IANT13.defaults()
+            vec[IANT13.index("densityThreshold")] = 3.0
+            vec[IANT13.index("densityConstant")] = float(np.float32(u - 1.0 / 3.0))
+            v64 = pr.robot_values(IANT13, vec).astype(np.float64)
+            board.link.set_parameters(pr.parameters_line(IANT13, vec))
+            board.link.seed(seed)
+            st = rng.streams_array([rng.decision_stream(seed)])
+            want = dk.lay_pheromone(IANT13.id, v64, st, 0, 1)
+            answers.append((board.link.ask_bool("lay,1", "lay"), want))
+            naive = u < float(np.float32(np.float32(1) / np.float32(3) + np.float32(v64[8])))
+            naive_wrong += naive != want
+    assert all(got == want for got, want in answers)
+    assert naive_wrong > 0 and 0 < sum(w for _, w in answers) < len(answers)
