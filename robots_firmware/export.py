@@ -22,16 +22,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import plistlib
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from abm.errors import ConfigError
+from abm.io import atomic_write_text
 from abm.params import RuleSet
 from robots_firmware.protocol import (
     crc32_values,
@@ -204,23 +203,6 @@ def render_json(rule_set: RuleSet, values, provenance: dict[str, Any] | None = N
     return json.dumps(doc, indent=2, sort_keys=False, allow_nan=False) + "\n"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same directory."""
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def export(source, fmt: str, out=None) -> str:
     """Render the parameters of ``source`` as ``fmt``; write ``out`` if given.
 
@@ -241,5 +223,5 @@ def export(source, fmt: str, out=None) -> str:
     else:
         text = render_json(rule_set, vec, prov)
     if out is not None:
-        _write_atomic(Path(out), text)
+        atomic_write_text(out, text)
     return text

@@ -198,11 +198,19 @@ def test_export_reads_every_parameter_file_kind(tmp_path):
 
 
 def test_out_is_written_atomically(tmp_path):
-    """out gets exactly the returned text; no temporary file is left; a failure keeps the old file."""
+    """out gets exactly the returned text with the umask's mode; no temporary
+    file is left; a failure keeps the old file."""
+    import os
+
     run = write_run(tmp_path, CPFA7, CPFA7.defaults())
     out = tmp_path / "fw.h"
-    text = ex.export(run, "header", out=out)
+    old = os.umask(0o022)
+    try:
+        text = ex.export(run, "header", out=out)
+    finally:
+        os.umask(old)
     assert out.read_text() == text
+    assert out.stat().st_mode & 0o777 == 0o644
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fw.h", "run"]
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"controller": "cpfa7", "parameters": {**CPFA7.as_dict(CPFA7.defaults()),
