@@ -1,6 +1,7 @@
 # heteroswarm: set-up-and-go targets. Each creates .venv and installs the
 # project into it when needed, so a fresh clone needs only `make demo` or
-# `make test`.
+# `make test`; `make test` also apt-installs the AVR toolchain and simavr
+# when they are missing (the firmware tests build and run the firmware).
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -17,11 +18,18 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/heteroswarm demo
 
-test: $(STAMP)
+test: $(STAMP) firmware-deps
 	$(PY) -m pytest -q
+
+firmware-deps:
+	$(MAKE) -C robots_firmware deps
+
+firmware: $(STAMP)
+	$(MAKE) -C robots_firmware PYTHON=$(abspath $(PY))
 
 bench: $(STAMP)
 	$(PY) bench/run.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache demo-output bench/results.json
+	$(MAKE) -C robots_firmware clean

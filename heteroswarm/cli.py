@@ -98,6 +98,17 @@ def build_parser() -> argparse.ArgumentParser:
     register_evolve(sub)
     register_demo(sub)
 
+    exp = sub.add_parser("export", help="export evolved parameters for the robots",
+                         description="Write a run's (or a parameter file's) parameters as a C "
+                                     "header for the firmware, the serial 'parameters,...' "
+                                     "line, the iAnt server's plist, or JSON with provenance.")
+    exp.add_argument("source", metavar="RUN_DIR_OR_PARAMS_FILE",
+                     help="a run directory (its best.json) or a .json/.csv/.toml parameter file")
+    exp.add_argument("--format", required=True, metavar="header|line|plist|json",
+                     help="output format")
+    exp.add_argument("--out", metavar="FILE", help="write here (atomically) instead of stdout")
+    exp.set_defaults(func=cmd_export)
+
     cfg = sub.add_parser("config", help="print the resolved config as TOML",
                          description="Print a preset or TOML file with overrides applied, "
                                      "validated and with every default filled in.")
@@ -115,6 +126,17 @@ def _load(args):
 def cmd_config(args) -> int:
     cfg = _load(args)
     sys.stdout.write(f"# config_hash = {cfg.config_hash()}\n{cfg.to_toml()}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from robots_firmware.export import export
+
+    text = export(args.source, args.format, args.out)
+    if args.out:
+        print(f"wrote {args.out} ({args.format})")
+    else:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
     return 0
 
 
