@@ -84,3 +84,18 @@ def test_malformed_toml_and_parameter_files(tmp_path, cli_env):
 def test_every_subcommand_is_wired(command, option, tmp_path, cli_env):
     p = run_cli([command, "--help"], cli_env, tmp_path)
     assert p.returncode == 0 and option in p.stdout
+
+
+def test_export_prints_the_serial_line_and_refuses_bad_formats(tmp_path, cli_env):
+    from abm.params import CPFA7
+
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps(CPFA7.as_dict(CPFA7.defaults())))
+    p = run_cli(["export", str(params), "--format", "line"], cli_env, tmp_path)
+    assert p.returncode == 0, p.stderr
+    fields = p.stdout.strip().split(",")
+    assert fields[0] == "parameters" and len(fields) == 1 + CPFA7.size
+    assert [float(x) for x in fields[1:]] == pytest.approx(list(CPFA7.defaults()))
+    out = tmp_path / "p.h"
+    bad = run_cli(["export", str(params), "--format", "xml", "--out", str(out)], cli_env, tmp_path)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and not out.exists()
