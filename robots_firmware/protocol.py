@@ -21,7 +21,7 @@ prints one, so that Python can predict the firmware's replies bit for bit:
 Line framing: the host ends a line with ``\\n`` (``\\r``, ``\\r\\n`` are also
 accepted); the firmware answers every non-empty line with exactly one line
 ending in ``\\r\\n`` (Arduino ``println``), except ``motors`` and ``delay``,
-which answer nothing, as on the real robot. See robots_firmware/README.md for
+which answer nothing, as on the real robot. See the README (section "The serial protocol") for
 the command table.
 """
 
