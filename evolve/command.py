@@ -165,7 +165,7 @@ def cmd_evolve(args) -> int:
 
 def main(argv=None) -> int:
     """Run ``evolve`` alone, with heteroswarm.cli's error handling (exit 2 on bad input)."""
-    from heteroswarm.cli import EXIT_BAD_INPUT, _Parser
+    from heteroswarm.cli import _Parser, run_parser
 
     parser = _Parser(prog="heteroswarm")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -173,12 +173,4 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "evolve":
         argv = ["evolve", *argv]
-    try:
-        args = parser.parse_args(argv)
-        return args.func(args)
-    except ConfigError as exc:
-        print(f"heteroswarm: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("heteroswarm: interrupted", file=sys.stderr)
-        return 130
+    return run_parser(parser, argv)

@@ -133,18 +133,11 @@ def run(args) -> int:
 
 def main(argv=None) -> int:
     """Run the demo alone, with heteroswarm.cli's error handling (exit 2 on bad input)."""
-    from heteroswarm.cli import EXIT_BAD_INPUT, _Parser
+    from heteroswarm.cli import _Parser, run_parser
 
     parser = _Parser(prog="heteroswarm demo", description=__doc__.splitlines()[0])
     add_arguments(parser)
-    try:
-        return run(parser.parse_args(argv))
-    except ConfigError as exc:
-        print(f"heteroswarm: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("heteroswarm: interrupted", file=sys.stderr)
-        return 130
+    return run_parser(parser, argv, func=run)
 
 
 if __name__ == "__main__":  # pragma: no cover

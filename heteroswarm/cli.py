@@ -184,17 +184,24 @@ def format_summary(cfg, summary: dict, seed: int) -> str:
             f"  tags per hour   {th['mean']:8.2f} ± {th['se']:.2f}")
 
 
-def main(argv=None) -> int:
-    parser = build_parser()
+def run_parser(parser: argparse.ArgumentParser, argv=None, func=None) -> int:
+    """Parse ``argv`` and run the chosen command (``func`` or ``args.func``).
+
+    Bad input ends as one line on stderr and exit status 2; Ctrl-C as 130.
+    """
     try:
         args = parser.parse_args(argv)
-        return args.func(args)
+        return (func or args.func)(args)
     except ConfigError as exc:
         print(f"heteroswarm: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("heteroswarm: interrupted", file=sys.stderr)
         return 130
+
+
+def main(argv=None) -> int:
+    return run_parser(build_parser(), argv)
 
 
 if __name__ == "__main__":  # pragma: no cover
