@@ -138,12 +138,12 @@ def format_f32(value) -> str:
 def format_ff(hi, lo) -> str:
     """How the firmware prints the float-float ``hi + lo`` (a turning angle):
     the exact sum, rounded as :func:`format_f32` rounds."""
-    h, l = np.float32(hi), np.float32(lo)
+    h, lo32 = np.float32(hi), np.float32(lo)
     if not np.isfinite(h):
         return format_f32(h)
     if h == 0:
         return "0"
-    return _plain(_round(Decimal(float(h)) + Decimal(float(l)), ROUND_HALF_EVEN))
+    return _plain(_round(Decimal(float(h)) + Decimal(float(lo32)), ROUND_HALF_EVEN))
 
 
 def crc32_values(values) -> int:

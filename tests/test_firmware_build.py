@@ -67,7 +67,9 @@ def parse_schema_header(text):
         lows = re.search(rf"hs_{rs.name}_low\[(\d+)\] PROGMEM = {{ (.*?) }};", text)
         highs = re.search(rf"hs_{rs.name}_high\[(\d+)\] PROGMEM = {{ (.*?) }};", text)
         names = re.search(rf'hs_{rs.name}_names\[\] PROGMEM = "(.*?)";', text).group(1)
-        f = lambda m: [pr.decimal_to_f32(v.rstrip("f")) for v in m.group(2).split(", ")]
+        def f(m):
+            return [pr.decimal_to_f32(v.rstrip("f")) for v in m.group(2).split(", ")]
+
         out[rs.name] = (idx, f(lows), f(highs), names.split("\\0")[:-1],
                         int(re.search(rf"#define HS_{up}_COUNT (\d+)", text).group(1)),
                         int(re.search(rf"#define HS_RULESET_{up} (\d+)", text).group(1)))
