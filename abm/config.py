@@ -335,9 +335,8 @@ def _apply_override(raw: dict, key: str, value: Any) -> None:
 
 
 def _unknown_key_message(key: str) -> str:
-    section = key.split(".")[0] if "." in key else ""
-    known = [f.key for f in FIELDS if (f.key.split(".")[0] == section) == bool(section)
-             and ("." in f.key) == bool(section)]
+    section = key.rpartition(".")[0]  # "" for a top-level key
+    known = [f.key for f in FIELDS if f.key.rpartition(".")[0] == section]
     if not known:
         known = [f.key for f in FIELDS]
     return f"unknown config key {key!r}; known keys: {', '.join(known)}"

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from abm.config import Config
 from abm.io import atomic_path
@@ -35,7 +36,7 @@ from abm.kernels.state import (
     T_Y,
 )
 from abm.rng import as_seed_sequence, child
-from abm.world import World, build_world
+from abm.world import World, build_world, tick_count
 
 #: Columns of the per-replicate table, with units.
 RUN_COLUMNS = {
@@ -115,7 +116,7 @@ def warm_kernels() -> None:
 
 def _row(config: Config, root_entropy: int, replicate: int, out: RunOutcome) -> dict:
     c = config
-    duration = round(c["duration_s"] / c["tick_s"]) * c["tick_s"]
+    duration = tick_count(c) * c["tick_s"]
     times = (out.delivery_ticks + 1) * c["tick_s"]
     sizes = c["tags.clusters"] if c["tags.layout"] == "clusters" else None
     return {
@@ -193,13 +194,21 @@ class SimulationResult:
         return summarize(self.runs)
 
 
+def standard_error(values, axis: int = -1):
+    """Standard error of the mean along ``axis`` (SD with n - 1, over sqrt(n));
+    NaN when there are fewer than two values."""
+    values = np.asarray(values, dtype=float)
+    if values.shape[axis] < 2:
+        return np.full(np.delete(values.shape, axis % values.ndim), np.nan)[()]
+    return stats.sem(values, axis=axis)
+
+
 def summarize(runs: pd.DataFrame) -> dict:
-    """Mean and standard error (SD / sqrt(n), n - 1 in the SD) per metric."""
+    """Mean and standard error per metric (tags collected, tags per hour)."""
     out: dict = {"replicates": int(len(runs))}
     for col in ("tags_collected", "tags_per_hour"):
         v = runs[col].to_numpy(dtype=float)
-        se = float(np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else math.nan
-        out[col] = {"mean": float(np.mean(v)), "se": se}
+        out[col] = {"mean": float(np.mean(v)), "se": float(standard_error(v))}
     return out
 
 

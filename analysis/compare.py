@@ -8,11 +8,10 @@ drone on and off meet the same tag layouts.
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from abm.config import Config
-from abm.simulate import simulate
+from abm.simulate import simulate, summarize
 
 LAYOUTS = {"1 x 32": [32], "4 x 8": [8, 8, 8, 8]}
 
@@ -38,19 +37,17 @@ def drone_comparison(config: Config, replicates: int = 20, seed: int = 0, jobs: 
 
 def comparison_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Mean and standard error of tags per hour per treatment, drone off/on, and the ratio."""
-    def se(v):
-        return float(np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
-
     rows = []
     for name, grp in runs.groupby("treatment", sort=False):
-        off = grp.loc[~grp["drone"], "tags_per_hour"].to_numpy(float)
-        on = grp.loc[grp["drone"], "tags_per_hour"].to_numpy(float)
+        off = summarize(grp[~grp["drone"]])
+        on = summarize(grp[grp["drone"]])
+        off_mean, on_mean = off["tags_per_hour"]["mean"], on["tags_per_hour"]["mean"]
         rows.append({
             "treatment": name,
-            "replicates": len(off),
-            "off_mean": off.mean(), "off_se": se(off),
-            "on_mean": on.mean(), "on_se": se(on),
-            "ratio": on.mean() / off.mean() if off.mean() > 0 else float("nan"),
+            "replicates": off["replicates"],
+            "off_mean": off_mean, "off_se": off["tags_per_hour"]["se"],
+            "on_mean": on_mean, "on_se": on["tags_per_hour"]["se"],
+            "ratio": on_mean / off_mean if off_mean > 0 else float("nan"),
             "first_off_s": float(grp.loc[~grp["drone"], "first_delivery_s"].mean()),
             "first_on_s": float(grp.loc[grp["drone"], "first_delivery_s"].mean()),
         })

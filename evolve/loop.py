@@ -55,6 +55,7 @@ import numpy as np
 from deap import base, tools
 
 from abm.rng import as_seed_sequence, child
+from abm.simulate import standard_error
 from evolve.operators import ORIGIN_INITIAL, clip_to_bounds, vary
 from evolve.parallel import Evaluator
 from evolve.presets import GASettings
@@ -139,15 +140,6 @@ def make_statistics() -> tools.Statistics:
     stats.register("min", _min)
     stats.register("max", _max)
     return stats
-
-
-def standard_error(scores: np.ndarray) -> np.ndarray:
-    """SD / sqrt(n) of each row (n - 1 in the SD; NaN for one evaluation)."""
-    scores = np.atleast_2d(scores)
-    n = scores.shape[1]
-    if n < 2:
-        return np.full(scores.shape[0], np.nan)
-    return np.std(scores, axis=1, ddof=1) / np.sqrt(n)
 
 
 @dataclass
@@ -288,7 +280,7 @@ def commit_generation(state: GAState, genomes: np.ndarray, scores: np.ndarray,
     best = state.best_index()
     record = stats.compile(pop)
     state.logbook.record(gen=g, nevals=int(scores.size), **record, best=best,
-                         best_se=float(standard_error(scores[best])[0]))
+                         best_se=float(standard_error(scores[best])))
     state.timings.append(dict(timing))
 
 
@@ -353,9 +345,8 @@ def _round_scores(evaluator: Evaluator, objective, genomes: list[np.ndarray], sh
 
 
 def _summary(scores: np.ndarray) -> dict[str, Any]:
-    n = int(scores.size)
-    se = float(np.std(scores, ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
-    return {"mean": float(np.mean(scores)), "se": se, "n": n}
+    return {"mean": float(np.mean(scores)), "se": float(standard_error(np.ravel(scores))),
+            "n": int(scores.size)}
 
 
 def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluator) -> dict:

@@ -50,6 +50,7 @@ import pandas as pd
 from abm.config import dump_toml
 from abm.errors import ConfigError
 from abm.io import atomic_path, atomic_write_text
+from abm.simulate import standard_error
 from evolve.operators import ORIGIN_NAMES
 from evolve.presets import GASettings
 
@@ -146,8 +147,7 @@ def evaluations_frame(state) -> pd.DataFrame:
         "parent0": parents[:, 0],
         "parent1": parents[:, 1],
         "fitness": scores.mean(axis=1),
-        "fitness_se": (np.std(scores, axis=1, ddof=1) / np.sqrt(n_eval)) if n_eval > 1
-        else np.full(len(scores), np.nan),
+        "fitness_se": standard_error(scores, axis=1),
     }
     for k in range(n_eval):
         d[f"score_{k}"] = scores[:, k]
