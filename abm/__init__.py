@@ -1,34 +1,54 @@
-"""heteroswarm's foraging ABM: the iAnt arena with its drone (paper section 4).
+"""heteroswarm's agent-based models: the worlds and what they share.
 
-Public API::
+Worlds, each in its own package: :mod:`abm.foraging` (the iAnt arena with
+its drone, paper section 4). Shared by every world, one concern per module:
+:mod:`abm.rng` (the portable PCG32 generator of kernels, reference and
+firmware), :mod:`abm.seeding` (SeedSequence normalisation and children),
+:mod:`abm.fields` (validated config fields, TOML, ``--set``),
+:mod:`abm.io` (atomic writes, Parquet with provenance), :mod:`abm.stats`
+(standard errors) and :mod:`abm.errors`.
+
+Public API (imported lazily, so ``import abm.seeding`` compiles nothing)::
 
     from abm import load_config, simulate
     cfg = load_config("testbed", ["drone.enabled=false"])
     result = simulate(cfg, replicates=10, seed=1, jobs=2)
-    result.runs        # one row per replicate (abm.simulate.RUN_COLUMNS)
+    result.runs        # one row per replicate (abm.foraging.simulate.RUN_COLUMNS)
     result.summary()   # mean and standard error
 
-Nothing in this package imports ``evolve`` or ``analysis``.
+Nothing in this package imports ``evolve``, ``analysis`` or ``heteroswarm``.
 """
 
-from abm.config import Config, load_config, load_parameter_file
-from abm.errors import ConfigError
-from abm.params import CPFA7, IANT13, RULE_SETS, rule_set
-from abm.simulate import SimulationResult, run_once, simulate, summarize
-from abm.world import build_world
+from __future__ import annotations
 
-__all__ = [
-    "CPFA7",
-    "IANT13",
-    "RULE_SETS",
-    "Config",
-    "ConfigError",
-    "SimulationResult",
-    "build_world",
-    "load_config",
-    "load_parameter_file",
-    "rule_set",
-    "run_once",
-    "simulate",
-    "summarize",
-]
+import importlib
+
+# name -> module that defines it
+_EXPORTS = {
+    "ConfigError": "abm.errors",
+    "Config": "abm.foraging.config",
+    "load_config": "abm.foraging.config",
+    "load_parameter_file": "abm.foraging.config",
+    "CPFA7": "abm.foraging.params",
+    "IANT13": "abm.foraging.params",
+    "RULE_SETS": "abm.foraging.params",
+    "rule_set": "abm.foraging.params",
+    "SimulationResult": "abm.foraging.simulate",
+    "run_once": "abm.foraging.simulate",
+    "simulate": "abm.foraging.simulate",
+    "summarize": "abm.foraging.simulate",
+    "build_world": "abm.foraging.world",
+    "read_metadata": "abm.io",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'abm' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -167,27 +167,3 @@ class PCG32:
         else:
             c = math.sin(a)
         return math.sqrt(-2.0 * math.log(u1)) * c
-
-
-# ----------------------------------------------------- SeedSequence glue --
-def as_seed_sequence(seed) -> np.random.SeedSequence:
-    """Normalise a seed (None, int, or SeedSequence) to a SeedSequence."""
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if seed is None:
-        return np.random.SeedSequence()
-    if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    return np.random.SeedSequence(int(seed))
-
-
-def child(ss: np.random.SeedSequence, *keys: int) -> np.random.SeedSequence:
-    """The child of ``ss`` at spawn-key path ``keys``, without mutating ``ss``.
-
-    ``child(ss, k)`` equals the k-th SeedSequence that ``ss.spawn`` would
-    give, but the result does not depend on how often spawn was called.
-    """
-    return np.random.SeedSequence(
-        entropy=ss.entropy, spawn_key=tuple(ss.spawn_key) + tuple(int(k) for k in keys),
-        pool_size=ss.pool_size,
-    )

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from abm.config import Config
-from abm.simulate import simulate, summarize
+from abm.foraging.config import Config
+from abm.foraging.simulate import simulate, summarize
 
 LAYOUTS = {"1 x 32": [32], "4 x 8": [8, 8, 8, 8]}
 

@@ -20,11 +20,11 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from abm.config import load_config  # noqa: E402
-from abm.kernels.foraging import run_foraging  # noqa: E402
-from abm.reference import run_reference  # noqa: E402
-from abm.simulate import warm_kernels  # noqa: E402
-from abm.world import build_world  # noqa: E402
+from abm.foraging.config import load_config  # noqa: E402
+from abm.foraging.kernels.foraging import run_foraging  # noqa: E402
+from abm.foraging.reference import run_reference  # noqa: E402
+from abm.foraging.simulate import warm_kernels  # noqa: E402
+from abm.foraging.world import build_world  # noqa: E402
 
 TARGETS = {
     "iant_sim_robot_ticks_per_s": 5e6,
@@ -81,7 +81,7 @@ def scaling(key: str, values, base: str = "iant-sim", extra=None) -> dict:
 def startup() -> dict:
     """Seconds to import and compile the kernels in a new process: with an
     empty numba cache (first call) and with the cache it left (start-up)."""
-    code = ("import time; t = time.perf_counter(); from abm.simulate import warm_kernels; "
+    code = ("import time; t = time.perf_counter(); from abm.foraging.simulate import warm_kernels; "
             "warm_kernels(); print(time.perf_counter() - t)")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))

@@ -21,10 +21,10 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from abm.config import load_config
-from abm.rng import as_seed_sequence
+from abm.foraging.config import load_config
+from abm.seeding import as_seed_sequence
+from evolve.foraging import ForagingObjective
 from evolve.loop import evolve, generation_tasks, initial_population
-from evolve.objective import ForagingObjective
 from evolve.parallel import Evaluator
 from evolve.presets import ga_preset
 
@@ -42,18 +42,17 @@ def evaluation_throughput(objective, jobs: int, population: int = 100, evaluatio
     genomes = initial_population(objective, population, root)
     with Evaluator("loky", jobs=jobs) as ev:
         ev.evaluate(objective, generation_tasks(root, 0, genomes, evaluations))
-        walls, overheads, chunks = [], [], []
+        walls, overheads = [], []
         for g in range(1, generations + 1):
             tasks = generation_tasks(root, g, genomes, evaluations)
             t = time.perf_counter()
             ev.evaluate(objective, tasks)
             walls.append(time.perf_counter() - t)
             overheads.append(ev.last_stats.overhead_fraction)
-            chunks.append(ev.last_stats.chunks)
     runs = population * evaluations
     # The fastest generation: the least disturbed by other work on a shared machine.
     return {"evals_per_s": runs / min(walls),
-            "overhead_fraction": statistics.median(overheads), "chunks": max(chunks)}
+            "overhead_fraction": statistics.median(overheads)}
 
 
 def loop_overhead(population: int = 100, genes: int = 13, evaluations: int = 8,
@@ -126,8 +125,7 @@ def run() -> dict:
         "evals_per_s_1_worker": one["evals_per_s"],
         "evals_per_s_2_workers": two["evals_per_s"],
         "speedup_2_workers": two["evals_per_s"] / one["evals_per_s"],
-        "chunk_overhead_fraction_2_workers": two["overhead_fraction"],
-        "chunks_per_generation_2_workers": two["chunks"],
+        "idle_overhead_fraction_2_workers": two["overhead_fraction"],
         "paper_scale_iant2013": scale,
         "targets": TARGETS,
     }
@@ -141,9 +139,8 @@ def format_table(res: dict) -> str:
         ("evaluations/s, 1 worker (iant-sim)", f"{res['evals_per_s_1_worker']:.0f} runs/s"),
         ("evaluations/s, 2 workers", f"{res['evals_per_s_2_workers']:.0f} runs/s"),
         ("speed-up, 2 workers (target >= 1.8)", f"{res['speedup_2_workers']:.2f}x"),
-        ("idle/overhead share of worker time, 2 workers",
-         (f"{100 * res['chunk_overhead_fraction_2_workers']:.1f}% "
-          f"({res['chunks_per_generation_2_workers']} chunks)")),
+        ("idle/overhead share of worker time, 2 workers (joblib's batching)",
+         f"{100 * res['idle_overhead_fraction_2_workers']:.1f}%"),
         ("loop overhead per generation (outside evaluation, with run-dir I/O)",
          (f"{s['loop_overhead_ms_per_generation']:.1f} ms mean "
           f"({s['loop_overhead_ms_generation_1']:.0f} ms at generation 1, "

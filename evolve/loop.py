@@ -8,7 +8,7 @@ iAnt-Sim's (iant-simulator-facts sections 1.7 and 2.6); the operators are in
 :mod:`evolve.operators`.
 
 Seeding. Everything random comes from one root ``SeedSequence(seed)``
-through :func:`abm.rng.child` at these key paths, so no result depends on
+through :func:`abm.seeding.child` at these key paths, so no result depends on
 the backend, the number of workers, the chunking or a resume:
 
 ======================  ==================================================
@@ -47,25 +47,22 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Self
 
 import numpy as np
-from deap import base, tools
+from deap import tools
 
-from abm.rng import as_seed_sequence, child
-from abm.simulate import standard_error
-from evolve.operators import ORIGIN_INITIAL, clip_to_bounds, vary
+from abm.seeding import as_seed_sequence, child
+from abm.stats import mean_se, standard_error
+from evolve.operators import clip_to_bounds, vary
 from evolve.parallel import Evaluator
 from evolve.presets import GASettings
+from evolve.state import ORIGIN_INITIAL, GAState, Individual, new_state
 
 __all__ = [
-    "CHECKPOINT_VERSION",
     "EvolutionResult",
-    "FitnessMax",
-    "GAState",
-    "Individual",
     "Interrupted",
     "SignalGuard",
     "evolve",
@@ -73,44 +70,6 @@ __all__ = [
     "post_evaluate",
     "run_generations",
 ]
-
-CHECKPOINT_VERSION = 1
-
-
-class FitnessMax(base.Fitness):
-    """A single maximised fitness (a plain module-level class, so it pickles)."""
-
-    weights = (1.0,)
-
-
-class Individual:
-    """A genome with its DEAP fitness and where it came from (for HallOfFame)."""
-
-    __slots__ = ("fitness", "generation", "genome", "index")
-
-    def __init__(self, genome: np.ndarray, fitness: float, generation: int, index: int):
-        self.genome = np.array(genome, dtype=np.float64)
-        self.fitness = FitnessMax((float(fitness),))
-        self.generation = int(generation)
-        self.index = int(index)
-
-    def __getstate__(self):
-        return (self.genome, self.fitness.values, self.generation, self.index)
-
-    def __setstate__(self, st):
-        self.genome = st[0]
-        self.fitness = FitnessMax(st[1])
-        self.generation = st[2]
-        self.index = st[3]
-
-    def __repr__(self) -> str:
-        return (f"Individual(gen={self.generation}, i={self.index}, "
-                f"fitness={self.fitness.values[0]:g})")
-
-
-def _same_genome(a: Individual, b: Individual) -> bool:
-    return bool(np.array_equal(a.genome, b.genome))
-
 
 def _fitness_of(ind: Individual) -> float:
     return ind.fitness.values[0]
@@ -140,57 +99,6 @@ def make_statistics() -> tools.Statistics:
     stats.register("min", _min)
     stats.register("max", _max)
     return stats
-
-
-@dataclass
-class GAState:
-    """Everything a GA has done so far; the checkpoint is this, pickled.
-
-    Per-generation history is kept in full (``genomes[g]`` is generation g's
-    ``P x n`` array, ``scores[g]`` its ``P x E`` scores), so every output
-    file can be rewritten from the state alone. ``timings`` is the only
-    field that differs between identical runs.
-    """
-
-    seed: int
-    ga: dict[str, Any]
-    objective: dict[str, Any]
-    names: tuple[str, ...]
-    version: int = CHECKPOINT_VERSION
-    genomes: list[np.ndarray] = field(default_factory=list)
-    scores: list[np.ndarray] = field(default_factory=list)
-    origin: list[np.ndarray] = field(default_factory=list)
-    parents: list[np.ndarray] = field(default_factory=list)
-    logbook: tools.Logbook = field(default_factory=tools.Logbook)
-    hof: tools.HallOfFame | None = None
-    timings: list[dict[str, float]] = field(default_factory=list)
-    post: dict[str, Any] | None = None
-    #: Where the objective came from (e.g. the config file), for provenance.
-    source: str | None = None
-
-    @property
-    def generation(self) -> int:
-        """Number of generations evaluated (the next one's index)."""
-        return len(self.genomes)
-
-    def fitness(self, g: int = -1) -> np.ndarray:
-        """Mean score of each individual of generation g."""
-        return self.scores[g].mean(axis=1)
-
-    @property
-    def finished(self) -> bool:
-        return self.post is not None
-
-    def best_index(self, g: int = -1) -> int:
-        """Index of generation g's fittest individual (first of equals)."""
-        return int(np.argmax(self.fitness(g)))
-
-
-def new_state(objective, ga: GASettings, root: np.random.SeedSequence) -> GAState:
-    return GAState(seed=int(root.entropy), ga=ga.as_dict(), objective=objective.identity(),
-                   names=tuple(objective.names),
-                   hof=tools.HallOfFame(ga.hall_of_fame, similar=_same_genome),
-                   source=getattr(getattr(objective, "config", None), "source", None))
 
 
 def _generator(ss: np.random.SeedSequence) -> np.random.Generator:
@@ -344,11 +252,6 @@ def _round_scores(evaluator: Evaluator, objective, genomes: list[np.ndarray], sh
     return [np.concatenate([s for s, o in zip(out, owner) if o == k]) for k in range(len(genomes))]
 
 
-def _summary(scores: np.ndarray) -> dict[str, Any]:
-    return {"mean": float(np.mean(scores)), "se": float(standard_error(np.ravel(scores))),
-            "n": int(scores.size)}
-
-
 def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluator) -> dict:
     """Choose the final best and measure it and the mean genome on fresh seeds.
 
@@ -376,7 +279,7 @@ def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluato
                         sel_own, piece)
     for c, s in zip(cands, sel):
         c["scores"] = s
-        c["post"] = _summary(s)
+        c["post"] = mean_se(s)
     chosen = int(np.argmax([c["post"]["mean"] for c in cands]))
     mean_genome = clip_to_bounds(state.genomes[-1].mean(axis=0), objective.lows,
                                  objective.highs)
@@ -388,9 +291,9 @@ def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluato
         "candidates": cands,
         "chosen": chosen,
         "best": {"genome": cands[chosen]["genome"], "scores": best_scores,
-                 "fitness": _summary(best_scores)},
+                 "fitness": mean_se(best_scores)},
         "mean": {"genome": mean_genome, "scores": mean_scores,
-                 "fitness": _summary(mean_scores)},
+                 "fitness": mean_se(mean_scores)},
         "generations": state.generation,
     }
     return state.post
@@ -448,9 +351,10 @@ class _Progress:
         if self.lines:
             recent = [x["wall_s"] for x in state.timings[-5:]]
             left = (self.total - state.generation) * sum(recent) / len(recent)
-            print(f"generation {state.generation}/{self.total}: best {rec['max']:.4g} "
-                  f"mean {rec['avg']:.4g} ({t['evals_per_s']:.0f} evaluations/s, "
-                  f"about {left:.0f} s left)", file=self.stream, flush=True)
+            # Generation numbers are 0-based here as in every file the run writes.
+            print(f"generation {rec['gen']} ({state.generation} of {self.total} done): best "
+                  f"{rec['max']:.4g} mean {rec['avg']:.4g} ({t['evals_per_s']:.0f} "
+                  f"evaluations/s, about {left:.0f} s left)", file=self.stream, flush=True)
         else:
             self.bar.set_postfix(ordered_dict={"best": f"{rec['max']:.4g}",
                                                "mean": f"{rec['avg']:.4g}",
@@ -470,7 +374,7 @@ class _Progress:
 
 def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = None,
            jobs: int = 1, backend: str = "loky", scheduler: str | None = None,
-           run_dir=None, resume: bool = False, progress: bool | None = None,
+           run_dir=None, resume: bool | None = False, progress: bool | None = None,
            stream=None, handle_signals: bool = True) -> EvolutionResult:
     """Run (or resume) a GA on ``objective``; return its state and outcome.
 
@@ -483,6 +387,8 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
         run_dir: a directory to write the run into (created; it must not
             hold anything yet) or, with ``resume``, an existing run to
             continue. None: keep everything in memory.
+        resume: False: a new run; True: continue ``run_dir``; None: continue
+            it if it holds a run, else start one (:func:`evolve.rundir.open_run`).
         progress: tqdm bar (True), one line per generation (False), or
             auto (None: a bar on a terminal).
         stream: where progress goes (default stderr).
@@ -494,22 +400,19 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
     from evolve import rundir as rd
 
     root = as_seed_sequence(seed)
-    directory = None
+    opened = None
     if run_dir is not None:
-        directory = rd.RunDirectory(run_dir)
-        if resume:
-            state = directory.load_for_resume(objective, ga, int(root.entropy))
-        else:
-            directory.check_new()
-            state = None
+        opened = rd.open_run(run_dir, objective, ga, int(root.entropy), resume)
     elif resume:
         raise ValueError("resume needs a run_dir")
-    else:
-        state = None
+    directory = opened.directory if opened is not None else None
+    state = opened.state if opened is not None else None
     own_evaluator = evaluator is None
     stream = sys.stderr if stream is None else stream
     with contextlib.ExitStack() as stack:
         guard = stack.enter_context(SignalGuard(handle_signals))
+        if opened is not None and opened.mode == rd.FINISHED:
+            return EvolutionResult(state, None, directory.path)
         if own_evaluator:
             evaluator = stack.enter_context(Evaluator(backend=backend, jobs=jobs,
                                                       scheduler=scheduler))
@@ -519,14 +422,11 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
                 directory.create(objective, ga, state)
         else:
             state.ga = ga.as_dict()  # only the stopping rule may differ (checked)
-            if directory is not None:
-                directory.update_settings(ga, state)
+            directory.update_settings(ga, state)
         bar = _Progress(ga, state, progress, stream, label=f"evolve {objective.name}")
         stack.callback(bar.close)
         writer = (lambda st: directory.save(st, objective, ga)) if directory else None
         try:
-            if state.finished and state.post["generations"] == ga.generations:
-                return EvolutionResult(state, None, directory.path if directory else None)
             state.post = None
             run_generations(objective, ga, state, evaluator, guard, on_generation=writer,
                             report=bar)

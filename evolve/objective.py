@@ -9,8 +9,9 @@ random numbers, facts 1.7) and ``own[e]`` (this individual's run). Fitness
 is the mean of the scores. The loop knows nothing else about an objective,
 so other worlds (the coverage world's gains) plug in without touching it.
 
-* :class:`ForagingObjective`: tags collected per run of a foraging world
-  (DESIGN.md section 6), for either rule set.
+* :class:`evolve.foraging.ForagingObjective`: tags collected per run of a
+  foraging world (DESIGN.md section 6), for either rule set;
+  :func:`objective_for` picks a world config's objective.
 * :class:`BenchmarkObjective`: DEAP's benchmark functions (negated, since
   the loop maximises), to test the loop against known optima.
 """
@@ -22,9 +23,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from abm.config import Config
-
-__all__ = ["BenchmarkObjective", "ForagingObjective", "Objective"]
+__all__ = ["BenchmarkObjective", "Objective", "objective_for"]
 
 
 @runtime_checkable
@@ -59,52 +58,14 @@ class Objective(Protocol):
         """Prepare the process for fast evaluation (compile kernels); idempotent."""
 
 
-class ForagingObjective:
-    """Tags collected in one run of a foraging world, per evaluation.
+def objective_for(config):
+    """The objective of a world config: what the GA maximises in that world."""
+    world = getattr(config, "world", None)
+    if world == "foraging":
+        from evolve.foraging import ForagingObjective
 
-    Evaluation e runs ``config`` with the genome as its controller
-    parameters, tag layout from ``shared[e]`` and everything else (robot
-    decisions, departures, error draws) from ``own[e]``:
-    ``run_once(config.with_parameters(genome), seed=own[e], layout_seed=shared[e])``.
-    Score unit: tags delivered to the nest per run.
-    """
-
-    deterministic = False
-    unit = "tags collected per run"
-
-    def __init__(self, config: Config):
-        self.config = config
-        rs = config.rule_set
-        self.rule_set_name = rs.name
-        self.name = f"foraging:{config['name']}"
-        self.names = rs.names
-        self.lows = rs.lows
-        self.highs = rs.highs
-        # iAnt-Sim 2013 wrote tagsCollected (facts 1.7), HEAD wrote fitness (2.7).
-        self.fitness_column = "tagsCollected" if rs.name == "iant13" else "fitness"
-
-    @property
-    def controller(self) -> str:
-        return self.rule_set_name
-
-    def random(self, rng: np.random.Generator) -> np.ndarray:
-        return self.config.rule_set.random(rng)
-
-    def evaluate(self, genome, shared, own) -> np.ndarray:
-        from abm.simulate import run_once
-
-        cfg = self.config.with_parameters(genome)
-        return np.array([run_once(cfg, seed=o, layout_seed=s).tags_collected
-                         for s, o in zip(shared, own)], dtype=np.float64)
-
-    def identity(self) -> dict[str, Any]:
-        return {"objective": "foraging", "controller": self.rule_set_name,
-                "config_hash": self.config.config_hash()}
-
-    def warm(self) -> None:
-        from abm.simulate import warm_kernels
-
-        warm_kernels()
+        return ForagingObjective(config)
+    raise ValueError(f"no GA objective for the {world!r} world")
 
 
 def _sphere(x):

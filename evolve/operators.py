@@ -1,27 +1,32 @@
 """Selection, crossover and mutation on real-valued genomes, seeded explicitly.
 
-The operators of iAnt-Sim's GA (iant-simulator-facts sections 1.7 and 2.6),
-written as DEAP-style role-named plain functions. DEAP's own operators draw
-from Python's global ``random`` module, which would make a parallel GA's
-result depend on process state; these take a ``numpy.random.Generator`` and
-consume a fixed number of draws for a given input shape, so the result is a
-pure function of (inputs, generator state).
+The operators of iAnt-Sim's GA (iant-simulator-facts sections 1.7 and 2.6).
+Crossover is DEAP's own ``tools.cxUniform``; selection and mutation are
+written here in DEAP's naming because iAnt-Sim's differ from DEAP's (distinct
+tournament candidates with ties to the later one; value-proportional sigma).
+Every operator takes a ``numpy.random.Generator`` (DEAP's global ``random``
+is seeded from it for the call and restored), so the result is a pure
+function of (inputs, generator state) in any process.
 
 Genomes are rows of a float64 array (``n_individuals x n_genes``) in the
 parameter schema's order; the bounds come from the schema
-(:attr:`abm.params.RuleSet.lows` / ``highs``) and nothing else.
+(:attr:`abm.foraging.params.RuleSet.lows` / ``highs``) and nothing else.
 """
 
 from __future__ import annotations
 
+import contextlib
+import random
+
 import numpy as np
+from deap import tools
 
 from evolve.presets import GASettings
+from evolve.state import ORIGIN_ELITE, ORIGIN_OFFSPRING
 
 __all__ = [
     "clip_to_bounds",
-    "cxIndependentAssortment",
-    "cxUniform",
+    "crossover",
     "mutGaussianProportional",
     "selTournamentDistinct",
     "select_elites",
@@ -62,36 +67,42 @@ def selTournamentDistinct(fitness: np.ndarray, k: int, tournsize: int,
     return cand[np.arange(k), last].astype(np.int64)
 
 
-def cxIndependentAssortment(parent0: np.ndarray, parent1: np.ndarray, bias: float,
-                            rng: np.random.Generator) -> np.ndarray:
-    """One child per parent pair: each gene from ``parent1`` with probability ``bias``.
-
-    iAnt-Sim 2013's "independent assortment" (facts 1.7): a gene comes from
-    parent[1] if ``randomInt(100) < CROSSOVER_RATE`` (10), else from
-    parent[0], so a child is 90/10 parent 0 / parent 1 with ``bias = 0.1``.
-
-    Pseudocode, for every gene j::
-
-        child[j] = parent1[j] if U < bias else parent0[j]
-
-    Unlike ``deap.tools.cxUniform`` the parents are not modified and a single
-    child is returned. Works row-wise on 2-D arrays of parent pairs. Draws one
-    uniform per gene.
-    """
-    p0 = np.asarray(parent0, dtype=np.float64)
-    p1 = np.asarray(parent1, dtype=np.float64)
-    take = rng.random(p0.shape) < bias
-    return np.where(take, p1, p0)
+@contextlib.contextmanager
+def _seeded_python_random(seed: int):
+    """Seed Python's global ``random`` (which DEAP's operators draw from) for a block,
+    then restore its previous state, so nothing outside the block is affected."""
+    saved = random.getstate()
+    random.seed(seed)
+    try:
+        yield
+    finally:
+        random.setstate(saved)
 
 
-def cxUniform(parent0: np.ndarray, parent1: np.ndarray,
+def crossover(parent0: np.ndarray, parent1: np.ndarray, indpb: float,
               rng: np.random.Generator) -> np.ndarray:
-    """Uniform crossover: each gene from either parent with probability 1/2.
+    """One child per parent pair by ``deap.tools.cxUniform`` with gene-swap probability ``indpb``.
 
-    iAnt-Sim HEAD's ``UniformPointCrossId`` (facts 2.6) and Syswerda (1989);
-    :func:`cxIndependentAssortment` with ``bias = 0.5``. Parents unchanged.
+    ``cxUniform(c0, c1, indpb)`` swaps each gene between two copies with
+    probability ``indpb``; the child is the first copy, so each of its genes
+    comes from ``parent1`` with probability ``indpb``. With ``indpb = 0.1``
+    this is iAnt-Sim 2013's "independent assortment" (facts 1.7: a gene from
+    parent[1] if ``randomInt(100) < 10``); with 0.5 it is HEAD's uniform
+    crossover (facts 2.6). iAnt-Sim keeps one child per pair of tournaments,
+    so the second copy is dropped. DEAP draws from Python's ``random``, which
+    is seeded for the call from one integer of ``rng`` (and restored after).
+    Works row-wise on 2-D arrays of parent pairs; the parents are not modified.
     """
-    return cxIndependentAssortment(parent0, parent1, 0.5, rng)
+    p0 = np.atleast_2d(np.asarray(parent0, dtype=np.float64))
+    p1 = np.atleast_2d(np.asarray(parent1, dtype=np.float64))
+    seed = int(rng.integers(2**63))
+    kids = np.empty_like(p0)
+    with _seeded_python_random(seed):
+        for k in range(p0.shape[0]):
+            c0, c1 = p0[k].tolist(), p1[k].tolist()
+            tools.cxUniform(c0, c1, indpb)
+            kids[k] = c0
+    return kids.reshape(np.shape(parent0))
 
 
 def clip_to_bounds(genomes: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
@@ -114,6 +125,8 @@ def mutGaussianProportional(genomes: np.ndarray, rate: float, scale: float,
         if U < rate: v[j] += N(0, 1) * (scale * |v[j]| + floor)
         v[j] = clip(v[j], lows[j], highs[j])
 
+    Differs from ``deap.tools.mutGaussian``, whose sigma is fixed per gene
+    rather than proportional to the gene's value, and which does not clip.
     Returns a new array (the input is not modified). Draws one uniform and
     one standard normal per gene whether or not it mutates, so the stream
     consumed depends only on the shape. With ``floor = 0`` a gene at 0
@@ -154,10 +167,7 @@ def vary(genomes: np.ndarray, fitness: np.ndarray, ga: GASettings,
     n_children = pop - ga.elites
     p0 = selTournamentDistinct(fitness, n_children, ga.tournament_size, rng)
     p1 = selTournamentDistinct(fitness, n_children, ga.tournament_size, rng)
-    if ga.crossover == "independent_assortment":
-        kids = cxIndependentAssortment(genomes[p0], genomes[p1], ga.crossover_bias, rng)
-    else:
-        kids = cxUniform(genomes[p0], genomes[p1], rng)
+    kids = crossover(genomes[p0], genomes[p1], ga.crossover_bias, rng)
     kids = mutGaussianProportional(kids, ga.mutation_rate, ga.mutation_scale, lows, highs,
                                    rng, floor=ga.mutation_floor)
     new = np.vstack([genomes[elites], kids])
@@ -165,10 +175,3 @@ def vary(genomes: np.ndarray, fitness: np.ndarray, ga: GASettings,
                       dtype=np.int8)
     parents = np.column_stack([np.concatenate([elites, p0]), np.concatenate([elites, p1])])
     return new, origin, parents
-
-
-#: Origin codes of an individual (evaluations.parquet ``origin`` column).
-ORIGIN_INITIAL = 0
-ORIGIN_ELITE = 1
-ORIGIN_OFFSPRING = 2
-ORIGIN_NAMES = ("initial", "elite", "offspring")

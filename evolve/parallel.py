@@ -1,12 +1,12 @@
 """Evaluating many genomes at once with joblib: loky, Dask or Ray (DESIGN.md section 6).
 
 A *task* is one genome with its evaluation seeds, ``(genome, shared, own)``;
-its result is the objective's score array. Tasks are grouped into chunks,
-one joblib call per chunk, so that the per-call overhead stays under
-:data:`MAX_OVERHEAD` of the evaluation time (chunk sizes adapt to the
-measured time per task). Because every task carries its own seeds and
-results come back in task order, the scores do not depend on the backend,
-the number of workers or the chunking.
+its result is the objective's score array. joblib sizes the batches of
+tasks sent to each worker (``batch_size="auto"``: on ``iant-sim``, 100
+genomes x 8 runs on 2 workers, it matched fixed chunks of 4 per worker
+within 2 %). Because every task carries its own seeds and results come back
+in task order, the scores do not depend on the backend, the number of
+workers or the batching.
 
 Backends:
 
@@ -26,8 +26,6 @@ process before the first fan-out, and once on every Dask worker.
 from __future__ import annotations
 
 import contextlib
-import itertools
-import math
 import os
 import signal
 import threading
@@ -40,50 +38,18 @@ import numpy as np
 
 from abm.errors import ConfigError
 
-__all__ = ["BACKENDS", "MAX_OVERHEAD", "EvaluationStats", "Evaluator", "plan_chunks"]
+__all__ = ["BACKENDS", "EvaluationStats", "Evaluator"]
 
 BACKENDS = ("loky", "dask", "ray")
-#: Largest allowed share of evaluation time spent on per-call overhead.
-MAX_OVERHEAD = 0.05
-#: Measured cost of one joblib call per backend, seconds (loky on 2 cores:
-#: about 0.3 ms per call in a long batch, 1.3 ms in a batch of 8; Dask on
-#: loopback: about 2 ms). Used to size chunks; overestimates are harmless.
-CALL_OVERHEAD_S = {"loky": 0.002, "dask": 0.005, "ray": 0.005}
-#: Chunks per worker when the tasks are long enough (load balance).
-CHUNKS_PER_WORKER = 4
 #: Seconds to wait for a Dask scheduler or Ray cluster to answer.
 CONNECT_TIMEOUT_S = 5.0
 
 
-def plan_chunks(n_tasks: int, workers: int, task_s: float | None,
-                overhead_s: float, max_overhead: float = MAX_OVERHEAD,
-                per_worker: int = CHUNKS_PER_WORKER) -> list[tuple[int, int]]:
-    """Split ``range(n_tasks)`` into contiguous chunks ``(start, stop)``.
-
-    Aim for ``per_worker`` chunks per worker (so a slow chunk does not hold
-    the generation up), but never chunks so small that one call's overhead
-    ``overhead_s`` exceeds ``max_overhead`` of the chunk's evaluation time
-    (``task_s`` seconds per task, measured; None: unknown, one chunk per
-    worker). Chunk sizes differ by at most one.
-    """
-    if n_tasks <= 0:
-        return []
-    workers = max(1, int(workers))
-    if task_s is None or task_s <= 0:
-        n_chunks = workers
-    else:
-        min_tasks = max(1, math.ceil(overhead_s / (max_overhead * task_s)))
-        n_chunks = max(1, min(workers * per_worker, n_tasks // min_tasks))
-    n_chunks = min(n_chunks, n_tasks)
-    bounds = np.linspace(0, n_tasks, n_chunks + 1).round().astype(int)
-    return [(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b > a]
-
-
-def _run_chunk(objective, tasks):
-    """Worker side: evaluate a chunk of tasks; return (scores per task, seconds)."""
+def _run_task(objective, genome, shared, own):
+    """Worker side: one task's scores, the seconds it took, and the worker's process id."""
     t0 = time.perf_counter()
-    out = [np.asarray(objective.evaluate(g, s, o), dtype=np.float64) for g, s, o in tasks]
-    return out, time.perf_counter() - t0
+    scores = np.asarray(objective.evaluate(genome, shared, own), dtype=np.float64)
+    return scores, time.perf_counter() - t0, os.getpid()
 
 
 def _warm(objective) -> None:
@@ -95,15 +61,15 @@ class EvaluationStats:
     """Timing of one :meth:`Evaluator.evaluate` call (not part of any result)."""
 
     tasks: int
-    chunks: int
     wall_s: float
     compute_s: float  # summed time spent inside objective.evaluate, all workers
     workers: int
+    processes: int  # distinct processes that evaluated tasks
 
     @property
     def overhead_fraction(self) -> float:
         """Share of worker time not spent evaluating (overhead and idle workers)."""
-        capacity = self.wall_s * min(self.workers, max(self.chunks, 1))
+        capacity = self.wall_s * min(self.workers, max(self.tasks, 1))
         return max(0.0, 1.0 - self.compute_s / capacity) if capacity > 0 else 0.0
 
 
@@ -166,8 +132,7 @@ class Evaluator:
     """
 
     def __init__(self, backend: str = "loky", jobs: int = 1, scheduler: str | None = None,
-                 connect_timeout_s: float = CONNECT_TIMEOUT_S,
-                 max_overhead: float = MAX_OVERHEAD):
+                 connect_timeout_s: float = CONNECT_TIMEOUT_S):
         if backend not in BACKENDS:
             raise ConfigError(f"backend = {backend!r} is not allowed; expected one of "
                               + ", ".join(repr(b) for b in BACKENDS))
@@ -181,14 +146,12 @@ class Evaluator:
         self.jobs = jobs
         self.scheduler = scheduler
         self.connect_timeout_s = connect_timeout_s
-        self.max_overhead = max_overhead  # 1.0 forces fan-out of tiny batches (tests)
         self.workers = 1
         self._client = None
         self._cluster = None
         self._parallel = None
         self._ray_started = False
         self._warmed: set[str] = set()
-        self._eval_s: float | None = None  # measured seconds per score
         self.last_stats: EvaluationStats | None = None
 
     # ----------------------------------------------------------- set-up --
@@ -213,8 +176,7 @@ class Evaluator:
 
         self.workers = effective_n_jobs(self.jobs) if self.jobs != 1 else 1
         if self.workers > 1:
-            self._parallel = Parallel(n_jobs=self.workers, backend="loky", batch_size=1,
-                                      pre_dispatch="all")
+            self._parallel = Parallel(n_jobs=self.workers, backend="loky")
             self._parallel.__enter__()
 
     def _open_dask(self) -> None:
@@ -254,7 +216,7 @@ class Evaluator:
         self.workers = max(1, sum(nthreads.values()))
         self._config = parallel_config(backend="dask", client=self._client)
         self._config.__enter__()
-        self._parallel = Parallel(n_jobs=-1, batch_size=1, pre_dispatch="all")
+        self._parallel = Parallel(n_jobs=-1)
 
     def _open_ray(self) -> None:
         try:
@@ -283,7 +245,7 @@ class Evaluator:
         self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         self._config = parallel_config(backend="ray")
         self._config.__enter__()
-        self._parallel = Parallel(n_jobs=-1, batch_size=1, pre_dispatch="all")
+        self._parallel = Parallel(n_jobs=-1)
 
     def close(self) -> None:
         """Release workers, clients and clusters (idempotent)."""
@@ -327,26 +289,14 @@ class Evaluator:
         self.warm(objective)
         tasks = list(tasks)
         t0 = time.perf_counter()
-        chunks = [(0, len(tasks))]
-        if self._parallel is not None and self.workers > 1 and tasks:
-            per_task = (None if self._eval_s is None
-                        else self._eval_s * float(np.mean([len(t[1]) for t in tasks])))
-            chunks = plan_chunks(len(tasks), self.workers, per_task,
-                                 CALL_OVERHEAD_S[self.backend], self.max_overhead)
-        if len(chunks) == 1:
-            # Too little work to pay for a fan-out (or one worker): run it here.
-            results = [_run_chunk(objective, tasks)]
+        if self._parallel is None or self.workers == 1:
+            results = [_run_task(objective, *t) for t in tasks]
         else:
             from joblib import delayed
 
-            results = list(self._parallel(delayed(_run_chunk)(objective, tasks[a:b])
-                                          for a, b in chunks))
-        wall = time.perf_counter() - t0
-        scores = [s for chunk_scores, _ in results for s in chunk_scores]
-        compute = float(sum(sec for _, sec in results))
-        n_scores = sum(len(x) for x in scores)
-        if n_scores:
-            self._eval_s = compute / n_scores
-        self.last_stats = EvaluationStats(tasks=len(tasks), chunks=len(chunks), wall_s=wall,
-                                          compute_s=compute, workers=self.workers)
-        return scores
+            results = self._parallel(delayed(_run_task)(objective, *t) for t in tasks)
+        self.last_stats = EvaluationStats(
+            tasks=len(tasks), wall_s=time.perf_counter() - t0,
+            compute_s=float(sum(sec for _, sec, _ in results)), workers=self.workers,
+            processes=len({pid for _, _, pid in results}))
+        return [scores for scores, _, _ in results]

@@ -4,13 +4,17 @@
 ``config.toml``          the resolved world config (``Config.to_toml()``;
                          ``heteroswarm simulate config.toml`` reruns the world)
 ``ga.toml``              root seed, GA settings and the objective's identity
-``checkpoint.pkl``       the whole GA state after the last complete generation
-``generations.parquet``  one row per generation from the Logbook (fitness
-                         avg/std/min/max, best individual and its SE) plus
-                         timings in seconds (the only columns that vary between
-                         runs): eval_s, loop_s (variation and bookkeeping),
-                         write_s (these files; NaN for the newest generation
-                         until the next write), wall_s (without write_s)
+``checkpoint.npz``       the whole GA state after the last complete generation,
+                         as data (arrays and one JSON document; no pickle)
+``generations.parquet``  one row per generation: DEAP's Logbook (generation,
+                         evaluations, fitness avg/std/min/max, best individual
+                         and its SE); deterministic
+``timings.parquet``      one row per generation of wall-clock timings, seconds
+                         (the only file that differs between identical runs):
+                         eval_s, loop_s (variation and bookkeeping), write_s
+                         (these files; NaN for the newest generation until the
+                         next write), wall_s (without write_s), evals_per_s,
+                         overhead_fraction
 ``evaluations.parquet``  one row per evaluated individual: generation,
                          individual, origin, parents, fitness and its SE, each
                          evaluation's score, the genome
@@ -28,35 +32,43 @@
 Every file is replaced atomically (temp file, then rename). After each
 generation the data files are written first and the checkpoint last, so a
 crash at any point leaves a checkpoint that matches or trails the files,
-and resuming rewrites them identically.
-
-``checkpoint.pkl`` is a Python pickle: open only run directories you trust.
+and resuming rewrites them identically. :func:`open_run` decides whether a
+GA at a path starts, resumes or is already finished.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import pickle
 import tomllib
-from importlib import metadata
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from abm.config import dump_toml
 from abm.errors import ConfigError
-from abm.io import atomic_path, atomic_write_text
-from abm.simulate import standard_error
-from evolve.operators import ORIGIN_NAMES
+from abm.fields import dump_toml
+from abm.io import atomic_path, atomic_write_text, package_versions, write_parquet
+from abm.stats import standard_error
 from evolve.presets import GASettings
+from evolve.state import (
+    CHECKPOINT_VERSION,
+    ORIGIN_NAMES,
+    GAState,
+    state_from_arrays,
+    state_to_arrays,
+)
 
 __all__ = [
     "FILES",
+    "FINISHED",
+    "NEW",
+    "RESUME",
+    "OpenedRun",
     "RunDirectory",
+    "open_run",
     "evaluations_frame",
     "generations_frame",
     "parameter_rows_csv",
@@ -64,44 +76,38 @@ __all__ = [
 
 CONFIG = "config.toml"
 GA = "ga.toml"
-CHECKPOINT = "checkpoint.pkl"
+CHECKPOINT = "checkpoint.npz"
 GENERATIONS = "generations.parquet"
+TIMINGS = "timings.parquet"
 EVALUATIONS = "evaluations.parquet"
 BEST_CSV = "best_parameters.csv"
 MEAN_CSV = "mean_parameters.csv"
 POST = "post_evaluations.parquet"
 BEST_JSON = "best.json"
-FILES = (CONFIG, GA, CHECKPOINT, GENERATIONS, EVALUATIONS, BEST_CSV, MEAN_CSV, POST, BEST_JSON)
+FILES = (CONFIG, GA, CHECKPOINT, GENERATIONS, TIMINGS, EVALUATIONS, BEST_CSV, MEAN_CSV, POST,
+         BEST_JSON)
 
-#: Columns of generations.parquet that hold timings (differ between identical runs).
+#: Columns of timings.parquet (besides ``generation``), seconds or rates.
 TIMING_COLUMNS = ("wall_s", "eval_s", "loop_s", "write_s", "evals_per_s", "overhead_fraction")
 
 
-def _versions() -> dict[str, str | None]:
-    out = {}
-    for pkg in ("heteroswarm", "numpy", "numba", "pandas", "pyarrow", "deap", "joblib"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
 def provenance(objective, state) -> dict[str, Any]:
-    """Seed, config hash, versions (and the config itself for a foraging world)."""
+    """Seed, config hash, versions, git commit (and the world config, if the objective has one)."""
     config = getattr(objective, "config", None)
     if config is not None:
-        from abm.simulate import provenance as world_provenance
+        from abm.io import provenance as world_provenance
 
         prov = world_provenance(config, state.seed)
         prov["source"] = state.source  # the original file, also when resumed from config.toml
     else:
         import platform
 
-        prov = {"seed": state.seed, "config_hash": None, "python": platform.python_version()}
-    prov["versions"] = _versions()
+        from abm.io import git_commit
+
+        prov = {"seed": state.seed, "config_hash": None, "python": platform.python_version(),
+                "versions": package_versions(), "git_commit": git_commit()}
     prov["objective"] = state.objective
-    prov["seed_keys"] = ("abm.rng.child(SeedSequence(seed), *key): (0,) initial population; "
+    prov["seed_keys"] = ("abm.seeding.child(SeedSequence(seed), *key): (0,) initial population; "
                          "(1, g) variation of generation g; (2, g, e) shared layout of "
                          "evaluation e; (3, g, i, e) run of individual i; (4, r, j) "
                          "post-evaluation selection round; (5, r, j) report round "
@@ -111,21 +117,20 @@ def provenance(objective, state) -> dict[str, Any]:
 
 # ----------------------------------------------------------------- frames --
 def generations_frame(state) -> pd.DataFrame:
-    """One row per generation: Logbook fields, then timings."""
-    rows = []
-    for rec, t in zip(state.logbook, state.timings):
-        rows.append({
-            "generation": int(rec["gen"]),
-            "evaluations": int(rec["nevals"]),
-            "fitness_avg": rec["avg"],
-            "fitness_std": rec["std"],
-            "fitness_min": rec["min"],
-            "fitness_max": rec["max"],
-            "best_individual": int(rec["best"]),
-            "best_se": rec["best_se"],
-            **{k: float(t.get(k, np.nan)) for k in TIMING_COLUMNS},
-        })
-    return pd.DataFrame(rows)
+    """One row per generation: DEAP's Logbook as a DataFrame (deterministic columns only)."""
+    cols = {"gen": "generation", "nevals": "evaluations", "avg": "fitness_avg",
+            "std": "fitness_std", "min": "fitness_min", "max": "fitness_max",
+            "best": "best_individual", "best_se": "best_se"}
+    df = pd.DataFrame(state.logbook, columns=list(cols)).rename(columns=cols)
+    return df.astype({"generation": np.int64, "evaluations": np.int64,
+                      "best_individual": np.int64})
+
+
+def timings_frame(state) -> pd.DataFrame:
+    """One row per generation of timings (:data:`TIMING_COLUMNS`; NaN where not yet known)."""
+    df = pd.DataFrame(state.timings, columns=list(TIMING_COLUMNS), dtype=np.float64)
+    df.insert(0, "generation", np.arange(len(df), dtype=np.int64))
+    return df
 
 
 def evaluations_frame(state) -> pd.DataFrame:
@@ -157,13 +162,12 @@ def evaluations_frame(state) -> pd.DataFrame:
 
 
 def parameter_rows_csv(names, genomes: np.ndarray, fitness: np.ndarray, column: str) -> str:
-    """iAnt-Sim's parameter CSV: header of names and ``column``, one row per generation."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*names, column])
-    for gen, f in zip(genomes, fitness):
-        w.writerow([repr(float(v)) for v in gen] + [repr(float(f))])
-    return buf.getvalue()
+    """iAnt-Sim's parameter CSV: header of names and ``column``, one row per generation
+    (values written to round-trip exactly)."""
+    df = pd.DataFrame(np.asarray(genomes, dtype=np.float64).reshape(-1, len(names)),
+                      columns=list(names))
+    df[column] = np.asarray(fitness, dtype=np.float64)
+    return df.to_csv(index=False, lineterminator="\n")
 
 
 def post_frame(post: dict) -> pd.DataFrame:
@@ -237,7 +241,7 @@ class RunDirectory:
             raise ConfigError(f"resume = {str(p)!r} is a file; expected a run directory")
         if not self.is_run():
             raise ConfigError(f"resume = {str(p)!r} is not a run directory "
-                              f"(expected {CHECKPOINT} and {GA} from heteroswarm evolve)")
+                              f"(expected the {CHECKPOINT} and {GA} that heteroswarm evolve writes)")
 
     def read_settings(self) -> tuple[GASettings, int, dict[str, Any]]:
         """(GA settings, root seed, objective identity) from ``ga.toml``."""
@@ -251,29 +255,26 @@ class RunDirectory:
             raise ConfigError(f"resume = {str(self.path)!r}: cannot read {GA} ({msg})") from None
 
     def load_config(self):
-        """The run's world config (``config.toml``)."""
-        from abm.config import load_config
+        """The run's world config (``config.toml``), of whichever world it is."""
+        from abm.worlds import load
 
         self._require_run()
         if not self.file(CONFIG).is_file():
-            raise ConfigError(f"resume = {str(self.path)!r} has no {CONFIG} (not a foraging run)")
-        return load_config(self.file(CONFIG))
+            raise ConfigError(f"resume = {str(self.path)!r} has no {CONFIG} (the run's "
+                              "objective is not a world)")
+        return load(self.file(CONFIG))
 
-    def load_checkpoint(self):
-        """The pickled GA state, or a one-line ConfigError."""
-        from evolve.loop import CHECKPOINT_VERSION, GAState
-
+    def load_checkpoint(self) -> GAState:
+        """The GA state of the last complete generation, or a one-line ConfigError."""
         self._require_run()
         try:
-            with open(self.file(CHECKPOINT), "rb") as fh:
-                state = pickle.load(fh)
-        except Exception as exc:  # noqa: BLE001 - any unpickling failure: a damaged file
-            raise ConfigError(f"resume = {str(self.path)!r}: cannot read {CHECKPOINT} "
-                              f"({type(exc).__name__})") from None
-        if not isinstance(state, GAState) or state.version != CHECKPOINT_VERSION:
-            raise ConfigError(f"resume = {str(self.path)!r}: {CHECKPOINT} is not a checkpoint "
-                              f"of this version ({CHECKPOINT_VERSION})")
-        return state
+            with np.load(self.file(CHECKPOINT), allow_pickle=False) as arrays:
+                return state_from_arrays(arrays)
+        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile,
+                json.JSONDecodeError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ConfigError(f"resume = {str(self.path)!r}: {CHECKPOINT} is not a readable "
+                              f"checkpoint of version {CHECKPOINT_VERSION} ({msg})") from None
 
     def load_for_resume(self, objective, ga: GASettings, seed: int):
         """The checkpoint, after checking that it belongs to this objective, GA and seed.
@@ -306,14 +307,13 @@ class RunDirectory:
     # ------------------------------------------------------- writing --
     def _write_checkpoint(self, state) -> None:
         with atomic_path(self.file(CHECKPOINT)) as tmp, open(tmp, "wb") as fh:
-            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
+            np.savez(fh, **state_to_arrays(state))
 
     def save(self, state, objective, ga: GASettings) -> None:
         """Rewrite every data file from ``state``; the checkpoint last."""
-        from abm.simulate import write_parquet
-
         meta = {"seed": state.seed, "objective": state.objective, "ga": state.ga}
         write_parquet(generations_frame(state), self.file(GENERATIONS), meta)
+        write_parquet(timings_frame(state), self.file(TIMINGS), meta)
         write_parquet(evaluations_frame(state), self.file(EVALUATIONS), meta)
         fit = [state.fitness(g) for g in range(state.generation)]
         best = [int(np.argmax(f)) for f in fit]
@@ -335,6 +335,40 @@ class RunDirectory:
         self._write_checkpoint(state)
 
 
+#: What :func:`open_run` found: start a new run, continue one, or nothing left to do.
+NEW, RESUME, FINISHED = "new", "resume", "finished"
+
+
+@dataclass
+class OpenedRun:
+    """The outcome of :func:`open_run`."""
+
+    directory: RunDirectory
+    mode: str  # NEW, RESUME or FINISHED
+    state: GAState | None  # the checkpoint (None for a new run)
+
+
+def open_run(run_dir, objective, ga: GASettings, seed: int, resume: bool | None) -> OpenedRun:
+    """Decide what a GA at ``run_dir`` does, reading only (nothing is written).
+
+    ``resume=False``: ``run_dir`` must be new or empty (else ConfigError) -> NEW.
+    ``resume=True``: ``run_dir`` must be a run of this objective, GA settings
+    and seed (else ConfigError naming what differs) -> RESUME, or FINISHED if
+    it was post-evaluated at ``ga.generations`` already.
+    ``resume=None`` (the demo, the reproduction): a run there is resumed or
+    found finished as with True; an empty or absent path is NEW.
+    """
+    directory = RunDirectory(run_dir)
+    if resume is None:
+        resume = directory.is_run()
+    if not resume:
+        directory.check_new()
+        return OpenedRun(directory, NEW, None)
+    state = directory.load_for_resume(objective, ga, seed)
+    done = state.finished and state.post["generations"] == ga.generations
+    return OpenedRun(directory, FINISHED if done else RESUME, state)
+
+
 def _json_safe(x):
     """NaN (an SE of one evaluation) becomes null, so best.json is strict JSON."""
     if isinstance(x, dict):
@@ -347,7 +381,7 @@ def _json_safe(x):
 
 
 def best_document(state, objective) -> dict[str, Any]:
-    """best.json: the contract read by ``abm.config.load_parameter_file`` and the exporters."""
+    """best.json: the contract read by ``abm.foraging.config.load_parameter_file`` and the exporters."""
     post = state.post
     names = state.names
     chosen = post["candidates"][post["chosen"]]

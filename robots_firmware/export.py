@@ -2,7 +2,7 @@
 robots facts sections 3 and 7).
 
 ``export(source, fmt)`` reads a run directory (its ``best.json``) or a
-parameter file (.json, .csv, .toml; see :func:`abm.config.load_parameter_file`)
+parameter file (.json, .csv, .toml; see :func:`abm.foraging.config.load_parameter_file`)
 and renders one of four formats:
 
 * ``header``: a C header for the firmware: one ``const float <name>`` per
@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from abm.errors import ConfigError
+from abm.foraging.params import RuleSet
 from abm.io import atomic_write_text
-from abm.params import RuleSet
 from robots_firmware.protocol import (
     crc32_values,
     decimal_to_f32,
@@ -71,7 +71,7 @@ def load_source(source) -> tuple[RuleSet, np.ndarray, dict[str, Any]]:
     ``provenance`` are carried into the provenance returned here, with the
     source path and the SHA-256 of the file read.
     """
-    from abm.config import load_parameter_file
+    from abm.foraging.config import load_parameter_file
 
     path = Path(source)
     if path.is_dir():

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from abm.errors import ConfigError
-from abm.params import RULE_SETS
-from abm.params import rule_set as get_rule_set
+from abm.foraging.params import RULE_SETS
+from abm.foraging.params import rule_set as get_rule_set
 from abm.rng import DECISION_STREAM
 from robots_firmware import protocol
 from robots_firmware.export import HEADER_VERSION, load_source, render_header

@@ -35,7 +35,7 @@ from fractions import Fraction
 import numpy as np
 
 from abm.errors import ConfigError
-from abm.params import RuleSet
+from abm.foraging.params import RuleSet
 
 __all__ = [
     "BAUD",

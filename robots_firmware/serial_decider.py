@@ -1,7 +1,7 @@
 """Host-in-the-loop: a robot whose decisions are taken by the firmware.
 
 :class:`SerialDecider` implements the decider interface of
-:mod:`abm.reference` (``travel_giveup``, ``search_giveup``, ``turn_angle``,
+:mod:`abm.foraging.reference` (``travel_giveup``, ``search_giveup``, ``turn_angle``,
 ``lay_pheromone``, ``site_fidelity``, ``follow_pheromone``) by sending the
 firmware's decision commands over serial, so a plain-Python world (movement,
 tags, server) can run one robot's controller on a real or simulated Arduino.
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from abm.params import RuleSet
+from abm.foraging.params import RuleSet
 from robots_firmware.link import FirmwareError, FirmwareLink
 from robots_firmware.protocol import crc32_values, parameters_line, robot_values
 

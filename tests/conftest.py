@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from abm.config import load_config  # noqa: E402
+from abm.foraging.config import load_config  # noqa: E402
 
 
 @pytest.fixture

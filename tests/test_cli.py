@@ -87,7 +87,7 @@ def test_every_subcommand_is_wired(command, option, tmp_path, cli_env):
 
 
 def test_export_prints_the_serial_line_and_refuses_bad_formats(tmp_path, cli_env):
-    from abm.params import CPFA7
+    from abm.foraging.params import CPFA7
 
     params = tmp_path / "p.json"
     params.write_text(json.dumps(CPFA7.as_dict(CPFA7.defaults())))

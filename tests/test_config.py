@@ -5,10 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from abm.config import FIELDS, load_config, load_parameter_file, parse_overrides, resolve
 from abm.errors import ConfigError
-from abm.params import CPFA7, IANT13
-from abm.world import grid_size, make_settings, tick_count
+from abm.fields import parse_overrides
+from abm.foraging.config import FIELDS, load_config, load_parameter_file, resolve
+from abm.foraging.params import CPFA7, IANT13
+from abm.foraging.world import grid_size, make_settings, tick_count
 
 
 @pytest.mark.parametrize("preset,cells,ticks,robots,tags", [

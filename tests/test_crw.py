@@ -13,11 +13,11 @@ import pytest
 from scipy import stats
 
 from abm import rng
-from abm.config import load_config
-from abm.kernels import decisions as d
-from abm.params import CPFA7, IANT13
-from abm.reference import run_reference
-from abm.world import build_world
+from abm.foraging.config import load_config
+from abm.foraging.kernels import decisions as d
+from abm.foraging.params import CPFA7, IANT13
+from abm.foraging.reference import run_reference
+from abm.foraging.world import build_world
 
 
 @nb.njit

@@ -10,8 +10,8 @@ import pytest
 from scipy import stats
 
 from abm import rng
-from abm.kernels import decisions as d
-from abm.params import CPFA7, IANT13
+from abm.foraging.kernels import decisions as d
+from abm.foraging.params import CPFA7, IANT13
 
 N = 20000
 

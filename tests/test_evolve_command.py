@@ -4,7 +4,6 @@ signal, and one-line errors (exit 2) for bad input that leave every directory as
 import importlib.util
 import json
 import os
-import pickle
 import signal
 import socket
 import subprocess
@@ -14,12 +13,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from abm.config import load_parameter_file
-from evolve.command import main
-from evolve.rundir import TIMING_COLUMNS
+from abm.foraging.config import load_parameter_file
+from evolve.rundir import RunDirectory
+from heteroswarm.cli import main as cli_main
 
 SMALL = ["--population", "6", "--generations", "2", "--evaluations", "2",
          "--post-evaluations", "4", "--jobs", "1", "--no-progress"]
+
+
+def main(argv):
+    """``heteroswarm evolve ARGV`` in this process."""
+    return cli_main(["evolve", *argv])
 
 
 def snapshot(path):
@@ -31,7 +35,7 @@ def snapshot(path):
 
 
 def run_py(args, env, cwd, **kw):
-    return subprocess.Popen([sys.executable, "-m", "evolve", *args], env=env, cwd=cwd,
+    return subprocess.Popen([sys.executable, "-m", "heteroswarm.cli", "evolve", *args], env=env, cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
@@ -70,10 +74,8 @@ def comparable(d):
            ("best.json", "best_parameters.csv", "mean_parameters.csv", "config.toml", "ga.toml")}
     for name in ("evaluations", "post_evaluations"):
         out[name] = pd.read_parquet(d / f"{name}.parquet")
-    out["generations"] = pd.read_parquet(d / "generations.parquet").drop(
-        columns=list(TIMING_COLUMNS))
-    with open(d / "checkpoint.pkl", "rb") as fh:
-        st = pickle.load(fh)
+    out["generations"] = pd.read_parquet(d / "generations.parquet")
+    st = RunDirectory(d).load_checkpoint()
     out["state"] = (st.genomes, st.scores, st.origin, st.parents, list(st.logbook),
                     [(h.genome, h.fitness.values, h.generation, h.index) for h in st.hof])
     return out
@@ -108,15 +110,14 @@ def test_stopped_by_a_signal_after_3_generations_then_resumed_equals_an_uninterr
     lines = []
     for line in p.stderr:
         lines.append(line)
-        if line.startswith("generation 3/6"):
+        if line.startswith("generation 2 (3 of 6 done)"):
             p.send_signal(signum)
             break
     p.stderr.read()
     rc = p.wait(timeout=120)
     assert rc == 128 + signum, "".join(lines)
     assert not (d / "best.json").exists()
-    with open(d / "checkpoint.pkl", "rb") as fh:
-        kept = pickle.load(fh).generation
+    kept = RunDirectory(d).load_checkpoint().generation
     assert 3 <= kept < 6  # stopped part-way, with whole generations saved
     assert main(["--resume", str(d), "--jobs", "1", "--no-progress"]) == 0
     assert_same(comparable(d), uninterrupted)

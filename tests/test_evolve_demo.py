@@ -5,8 +5,14 @@ import json
 
 import pandas as pd
 
-from abm.config import load_parameter_file
-from evolve.demo import main
+from abm.foraging.config import load_parameter_file
+from heteroswarm.cli import main as cli_main
+
+
+def main(argv):
+    """``heteroswarm demo ARGV`` in this process."""
+    return cli_main(["demo", *argv])
+
 
 SMALL = ["--population", "6", "--generations", "2", "--evaluations", "2",
          "--post-evaluations", "6", "--replicates", "3", "--jobs", "1", "--no-progress"]
@@ -26,7 +32,7 @@ def test_demo_evolves_then_compares_with_the_evolved_parameters(tmp_path, capsys
     assert set(runs.treatment) == {"1 x 32", "4 x 8"}
     # Every comparison run used the evolved parameters: its config hash is that of the
     # test bed with those parameters (and the treatment's layout and drone setting).
-    from abm.config import load_config
+    from abm.foraging.config import load_config
 
     base = load_config("testbed").with_parameters(best)
     for (clusters, drone), grp in runs.groupby(["clusters", "drone"]):
@@ -41,13 +47,13 @@ def test_demo_evolves_then_compares_with_the_evolved_parameters(tmp_path, capsys
 def test_running_the_demo_again_reuses_the_finished_run(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main([*SMALL, "--out", str(out)]) == 0
-    before = (out / "evolve" / "checkpoint.pkl").stat().st_mtime_ns
+    before = (out / "evolve" / "checkpoint.npz").stat().st_mtime_ns
     capsys.readouterr()
     assert main([*SMALL, "--out", str(out)]) == 0
     assert "reusing the run" in capsys.readouterr().out
-    assert (out / "evolve" / "checkpoint.pkl").stat().st_mtime_ns == before
+    assert (out / "evolve" / "checkpoint.npz").stat().st_mtime_ns == before
     other = list(SMALL)
     other[other.index("--population") + 1] = "7"
     assert main([*other, "--out", str(out)]) == 2  # another run there: refuse, one line
     assert "holds another demo run" in capsys.readouterr().err
-    assert (out / "evolve" / "checkpoint.pkl").stat().st_mtime_ns == before
+    assert (out / "evolve" / "checkpoint.npz").stat().st_mtime_ns == before

@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from abm.config import load_config
-from abm.rng import as_seed_sequence, child
+from abm.foraging.config import load_config
+from abm.seeding import as_seed_sequence, child
+from evolve.foraging import ForagingObjective
 from evolve.loop import evolve
-from evolve.objective import BenchmarkObjective, ForagingObjective
+from evolve.objective import BenchmarkObjective
 from evolve.presets import ga_preset
 
 

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 from deap import benchmarks
 
-from abm.config import load_config
-from abm.rng import as_seed_sequence, child
-from abm.simulate import run_once
-from abm.world import build_world
-from evolve.objective import BenchmarkObjective, ForagingObjective, Objective
+from abm.foraging.config import load_config
+from abm.foraging.simulate import run_once
+from abm.foraging.world import build_world
+from abm.seeding import as_seed_sequence, child
+from evolve.foraging import ForagingObjective
+from evolve.objective import BenchmarkObjective, Objective
 
 
 @pytest.fixture(scope="module")

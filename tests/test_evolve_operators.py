@@ -4,17 +4,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from abm.params import IANT13
-from evolve.operators import (
-    ORIGIN_ELITE,
-    ORIGIN_OFFSPRING,
-    cxIndependentAssortment,
-    cxUniform,
-    mutGaussianProportional,
-    selTournamentDistinct,
-    vary,
-)
+from abm.foraging.params import IANT13
+from evolve.operators import crossover, mutGaussianProportional, selTournamentDistinct, vary
 from evolve.presets import ga_preset
+from evolve.state import ORIGIN_ELITE, ORIGIN_OFFSPRING
 
 
 def rng(seed=0):
@@ -28,7 +21,7 @@ def five_sigma(p, n):
 def test_independent_assortment_takes_one_gene_in_ten_from_the_second_parent():
     n_children, n_genes = 20000, 13
     p0, p1 = np.zeros((n_children, n_genes)), np.ones((n_children, n_genes))
-    child = cxIndependentAssortment(p0, p1, 0.1, rng(1))
+    child = crossover(p0, p1, 0.1, rng(1))
     frac = child.mean()
     assert abs(frac - 0.1) < five_sigma(0.1, child.size)
     # Genes are assorted independently: no correlation between two genes of a child.
@@ -39,7 +32,7 @@ def test_independent_assortment_takes_one_gene_in_ten_from_the_second_parent():
 
 def test_uniform_crossover_is_fifty_fifty_and_leaves_parents_alone():
     p0, p1 = np.zeros((5000, 13)), np.ones((5000, 13))
-    child = cxUniform(p0, p1, rng(2))
+    child = crossover(p0, p1, 0.5, rng(2))
     assert abs(child.mean() - 0.5) < five_sigma(0.5, child.size)
     assert not p0.any() and p1.all()
 

@@ -7,11 +7,11 @@ import socket
 import numpy as np
 import pytest
 
-from abm.config import load_config
 from abm.errors import ConfigError
+from abm.foraging.config import load_config
+from evolve.foraging import ForagingObjective
 from evolve.loop import evolve
-from evolve.objective import ForagingObjective
-from evolve.parallel import Evaluator, plan_chunks
+from evolve.parallel import Evaluator
 from evolve.presets import ga_preset
 
 GA = ga_preset("default").replace(population=10, generations=3, evaluations=2,
@@ -29,11 +29,11 @@ def serial(objective):
 
 
 class CountingEvaluator(Evaluator):
-    """An Evaluator that remembers how many chunks each call fanned out to."""
+    """An Evaluator that remembers how many worker processes each call's tasks ran in."""
 
     def evaluate(self, objective, tasks):
         out = super().evaluate(objective, tasks)
-        self.chunk_counts = getattr(self, "chunk_counts", []) + [self.last_stats.chunks]
+        self.process_counts = getattr(self, "process_counts", []) + [self.last_stats.processes]
         return out
 
 
@@ -47,10 +47,9 @@ def assert_same_run(a, b):
 
 
 def test_two_loky_workers_give_the_serial_result(objective, serial):
-    # max_overhead = 1 makes even these short generations fan out to the workers.
-    with CountingEvaluator("loky", jobs=2, max_overhead=1.0) as ev:
+    with CountingEvaluator("loky", jobs=2) as ev:
         res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
-    assert min(ev.chunk_counts) >= 2
+    assert max(ev.process_counts) == 2  # the work really was shared
     assert_same_run(res, serial)
 
 
@@ -58,40 +57,23 @@ def test_a_dask_local_cluster_on_loopback_gives_the_serial_result(objective, ser
     distributed = pytest.importorskip("distributed")
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                        host="127.0.0.1", dashboard_address=None)
-    with cluster, CountingEvaluator("dask", scheduler=cluster.scheduler_address,
-                                    max_overhead=1.0) as ev:
+    with cluster, CountingEvaluator("dask", scheduler=cluster.scheduler_address) as ev:
         assert ev.workers == 2
         res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
         # Two worker processes answer the scheduler.
         ran = ev._client.run(lambda: __import__("os").getpid())
         assert len(set(ran.values())) == 2
-    assert min(ev.chunk_counts) >= 2
+    assert max(ev.process_counts) == 2
     assert_same_run(res, serial)
 
 
 def test_ray_gives_the_serial_result(objective, serial):
     """Only where the optional Ray extra is installed."""
     pytest.importorskip("ray")
-    with CountingEvaluator("ray", jobs=2, max_overhead=1.0) as ev:
+    with CountingEvaluator("ray", jobs=2) as ev:
         res = evolve(objective, GA, 21, evaluator=ev, progress=False, stream=io.StringIO())
-    assert min(ev.chunk_counts) >= 2
+    assert max(ev.process_counts) == 2
     assert_same_run(res, serial)
-
-
-def test_chunks_cover_every_task_once_and_respect_the_overhead_budget():
-    for n, workers, task_s in [(100, 2, 0.02), (100, 2, 0.0001), (7, 4, 1.0), (1, 8, None),
-                               (800, 16, 0.003)]:
-        chunks = plan_chunks(n, workers, task_s, overhead_s=0.002)
-        covered = [i for a, b in chunks for i in range(a, b)]
-        assert covered == list(range(n))
-        sizes = [b - a for a, b in chunks]
-        assert max(sizes) - min(sizes) <= 1
-        assert len(chunks) <= max(workers * 4, 1)
-        if task_s is not None and len(chunks) > 1:
-            # each call's overhead is at most 5% of its chunk's evaluation time
-            assert 0.002 <= 0.05 * min(sizes) * task_s + 1e-12
-    assert len(plan_chunks(100, 2, 0.02, 0.002)) == 8  # long tasks: 4 per worker
-    assert len(plan_chunks(100, 2, 1e-5, 0.002)) == 1  # tiny tasks: one chunk
 
 
 def free_port():

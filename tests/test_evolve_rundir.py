@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from abm.config import load_config, load_parameter_file
 from abm.errors import ConfigError
-from abm.params import IANT13
+from abm.foraging.config import load_config, load_parameter_file
+from abm.foraging.params import IANT13
+from evolve.foraging import ForagingObjective
 from evolve.loop import evolve
-from evolve.objective import ForagingObjective
 from evolve.presets import ga_preset
 from evolve.rundir import FILES, TIMING_COLUMNS, RunDirectory
 
@@ -88,8 +88,10 @@ def test_tables_have_one_row_per_generation_and_per_evaluated_individual(run):
     d, _, res = run
     gens = pd.read_parquet(d / "generations.parquet")
     assert list(gens.generation) == list(range(GA.generations))
-    assert set(TIMING_COLUMNS) <= set(gens.columns)
-    assert np.isfinite(gens[list(TIMING_COLUMNS)].to_numpy()).all()  # a finished run: all known
+    assert not set(TIMING_COLUMNS) & set(gens.columns)  # timings live apart
+    times = pd.read_parquet(d / "timings.parquet")
+    assert list(times.generation) == list(range(GA.generations))
+    assert np.isfinite(times[list(TIMING_COLUMNS)].to_numpy()).all()  # a finished run: all known
     assert list(gens.fitness_max) == [rec["max"] for rec in res.logbook]
     ev = pd.read_parquet(d / "evaluations.parquet")
     assert len(ev) == GA.population * GA.generations

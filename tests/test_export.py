@@ -13,9 +13,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from abm.config import load_parameter_file
 from abm.errors import ConfigError
-from abm.params import CPFA7, IANT13, RULE_SETS
+from abm.foraging.config import load_parameter_file
+from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
 

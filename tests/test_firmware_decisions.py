@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from abm import rng
-from abm.kernels import decisions as dk
-from abm.params import CPFA7, IANT13, RULE_SETS
+from abm.foraging.kernels import decisions as dk
+from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import protocol as pr
 from robots_firmware import testing as fw
 from robots_firmware.testing import SimulatedBoard

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from abm import rng
-from abm.kernels import decisions as dk
-from abm.params import IANT13, RULE_SETS
+from abm.foraging.kernels import decisions as dk
+from abm.foraging.params import IANT13, RULE_SETS
 from robots_firmware import protocol as pr
 from robots_firmware import testing as fw
 

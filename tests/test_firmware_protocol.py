@@ -10,7 +10,7 @@ import zlib
 import numpy as np
 import pytest
 
-from abm.params import CPFA7, IANT13, RULE_SETS
+from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
 from robots_firmware import testing as fw

@@ -1,7 +1,7 @@
 """Host-in-the-loop: one robot of the paper's test-bed world takes its
 decisions from the firmware on a simulated Arduino, over serial, while the
 world (movement, tags, server, the other robot, the drone) stays in Python
-(abm.reference). It collects exactly the tags, at exactly the ticks, that the
+(abm.foraging.reference). It collects exactly the tags, at exactly the ticks, that the
 numba kernel gives for the same seed."""
 
 from __future__ import annotations
@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from abm.config import load_config
-from abm.kernels.foraging import run_foraging
-from abm.kernels.state import C_DELIVERIES
-from abm.reference import StreamDecider, run_reference
+from abm.foraging.config import load_config
+from abm.foraging.kernels.foraging import run_foraging
+from abm.foraging.kernels.state import C_DELIVERIES
+from abm.foraging.reference import StreamDecider, run_reference
+from abm.foraging.world import build_world
 from abm.rng import PCG32
-from abm.world import build_world
 from robots_firmware import testing as fw
 from robots_firmware.serial_decider import SerialDecider, robot_parameters
 from robots_firmware.testing import SimulatedBoard

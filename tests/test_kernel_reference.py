@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from abm.config import load_config
-from abm.kernels.foraging import run_foraging
-from abm.kernels.state import C_DELIVERIES, C_LOG, C_PHEROMONES, P_DECAYS, P_UPDATED, P_X, P_Y
-from abm.reference import run_reference
-from abm.world import build_world
+from abm.foraging.config import load_config
+from abm.foraging.kernels.foraging import run_foraging
+from abm.foraging.kernels.state import C_DELIVERIES, C_LOG, C_PHEROMONES, P_DECAYS, P_UPDATED, P_X, P_Y
+from abm.foraging.reference import run_reference
+from abm.foraging.world import build_world
 
 CASES = {
     "iant13-observed-drone": ("testbed", {}),

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from abm.config import load_config
 from abm.errors import ConfigError
-from abm.layouts import pile_sizes
-from abm.world import build_layout, grid_size
+from abm.foraging.config import load_config
+from abm.foraging.layouts import pile_sizes
+from abm.foraging.world import build_layout, grid_size
 
 
 def iant_sim_piles(n, powerlaw, clustered, random, k=4):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from abm.errors import ConfigError
-from abm.params import CPFA7, IANT13, RULE_SETS, rule_set
+from abm.foraging.params import CPFA7, IANT13, RULE_SETS, rule_set
 
 # iAnt-Sim's bestParameters.csv header (facts 1.7) and HEAD's (facts 2.7).
 IANT13_CSV = ("decayRate,walkDropRate,searchGiveupRate,trailDropRate,dirDevConst,dirDevCoeff,"

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from abm.config import load_config
-from abm.kernels.foraging import add_pheromone, decay_pheromones, run_foraging, select_pheromone
-from abm.kernels.state import C_LOG, C_PHEROMONES, L_SOURCE, L_TICK, SOURCE_DRONE
-from abm.world import build_world
+from abm.foraging.config import load_config
+from abm.foraging.kernels.foraging import add_pheromone, decay_pheromones, run_foraging, select_pheromone
+from abm.foraging.kernels.state import C_LOG, C_PHEROMONES, L_SOURCE, L_TICK, SOURCE_DRONE
+from abm.foraging.world import build_world
 
 
 def fresh(controller="iant13", **params):

@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from abm.config import FIELDS
-from abm.params import RULE_SETS
-from abm.simulate import RUN_COLUMNS, TRACE_COLUMNS
+from abm.foraging.config import FIELDS
+from abm.foraging.params import RULE_SETS
+from abm.foraging.simulate import RUN_COLUMNS, TRACE_COLUMNS
 
 README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
 

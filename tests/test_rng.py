@@ -62,24 +62,6 @@ def test_cos_reduction_matches_plain_cosine():
         assert rng._cos_turns24(k) == pytest.approx(math.cos(2 * math.pi * k / 2**24), abs=1e-15)
 
 
-def test_child_is_deterministic_and_does_not_mutate():
-    root = np.random.SeedSequence(2024)
-    a = rng.child(root, 3, 1)
-    b = rng.child(root, 3, 1)
-    assert a.generate_state(4).tolist() == b.generate_state(4).tolist()
-    assert root.n_children_spawned == 0
-    # child(root, k) is what root.spawn would give as its k-th child
-    spawned = np.random.SeedSequence(2024).spawn(4)[3]
-    assert rng.child(root, 3).generate_state(4).tolist() == spawned.generate_state(4).tolist()
-    assert rng.child(root, 1).generate_state(2).tolist() != rng.child(root, 2).generate_state(2).tolist()
-
-
-@pytest.mark.parametrize("bad", [-1, 1.5, "x", True])
-def test_as_seed_sequence_rejects_bad_seeds(bad):
-    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
-        rng.as_seed_sequence(bad)
-
-
 def test_decision_seed_range():
     with pytest.raises(ValueError):
         rng.decision_stream(2**32)

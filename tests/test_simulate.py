@@ -4,16 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from abm.config import load_config
-from abm.simulate import (
-    RUN_COLUMNS,
-    TRACE_COLUMNS,
-    read_metadata,
-    run_once,
-    simulate,
-    summarize,
-    write_parquet,
-)
+from abm.foraging.config import load_config
+from abm.foraging.simulate import RUN_COLUMNS, TRACE_COLUMNS, run_once, simulate, summarize
+from abm.io import read_metadata, write_parquet
 
 
 @pytest.fixture(scope="module")

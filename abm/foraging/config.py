@@ -1,11 +1,11 @@
-"""World configs: TOML presets, dotted ``--set`` overrides, parameter files,
-validation and the config hash.
+"""Foraging-world configs: presets, `--set` overrides, parameter files, validation
+and the config hash (the field machinery itself is in :mod:`abm.fields`).
 
 A config is a TOML file (``data/<preset>.toml`` or any path) in SI units:
 metres, seconds, radians. Every field is declared once in :data:`FIELDS`
 with its type, default, allowed range, unit and meaning; the README's config
 table is generated from it. Controller parameters live in the
-``[parameters]`` table and are checked against :mod:`abm.params`.
+``[parameters]`` table and are checked against :mod:`abm.foraging.params`.
 
 Precedence, lowest first: field defaults, the TOML file, ``--params FILE``,
 ``--set key=value``.
@@ -13,104 +13,34 @@ Precedence, lowest first: field defaults, the TOML file, ``--params FILE``,
 
 from __future__ import annotations
 
-import copy
 import csv
-import hashlib
 import json
-import math
-import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from abm.errors import ConfigError
-from abm.params import RULE_SETS, RuleSet, rule_set
+from abm.fields import (
+    Field,
+    Schema,
+    as_overrides,
+    content_hash,
+    dump_toml,
+    find_config,
+    nested,
+    read_toml,
+    world_of,
+)
+from abm.foraging.params import RULE_SETS, RuleSet, rule_set
 
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
-
-
-@dataclass(frozen=True)
-class Field:
-    """One config field: dotted key, kind, default, allowed range, unit, meaning.
-
-    kind: "float", "int", "bool", "text" (any string), "str" (one of
-    ``choices``) or "intlist".
-    ``low``/``high`` bound numbers (and list items); ``open_low`` makes the
-    lower bound exclusive.
-    """
-
-    key: str
-    kind: str
-    default: Any
-    unit: str
-    meaning: str
-    low: float | None = None
-    high: float | None = None
-    open_low: bool = False
-    choices: tuple[str, ...] = ()
-
-    def allowed(self) -> str:
-        if self.kind == "bool":
-            return "true or false"
-        if self.kind == "text":
-            return "a string"
-        if self.kind == "str":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        lo = "(" if self.open_low else "["
-        rng = f"{lo}{_fmt(self.low)}, {_fmt(self.high)}]"
-        if self.kind == "intlist":
-            return f"a list of integers in {rng}"
-        return f"{'an integer' if self.kind == 'int' else 'a number'} in {rng}"
-
-    def check(self, value: Any) -> Any:
-        """Return the value coerced to the field's type, or raise ConfigError."""
-        bad = ConfigError(f"{self.key} = {value!r} is not allowed; expected {self.allowed()}"
-                          + (f" ({self.unit})" if self.unit not in ("", "1") else ""))
-        if self.kind == "bool":
-            if not isinstance(value, bool):
-                raise bad
-            return value
-        if self.kind == "text":
-            if not isinstance(value, str):
-                raise bad
-            return value
-        if self.kind == "str":
-            if not isinstance(value, str) or value not in self.choices:
-                raise bad
-            return value
-        if self.kind == "intlist":
-            if not isinstance(value, list) or not value:
-                raise bad
-            return [self._number(v, bad, integer=True) for v in value]
-        return self._number(value, bad, integer=self.kind == "int")
-
-    def _number(self, value, bad, integer):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise bad
-        if integer:
-            if isinstance(value, float):
-                if not value.is_integer():
-                    raise bad
-                value = int(value)
-        else:
-            value = float(value)
-            if not math.isfinite(value):
-                raise bad
-        if self.low is not None and (value < self.low or (self.open_low and value == self.low)):
-            raise bad
-        if self.high is not None and value > self.high:
-            raise bad
-        return value
-
-
-def _fmt(x) -> str:
-    return "inf" if x is None else f"{x:g}"
-
+WORLD = "foraging"
 
 FIELDS: tuple[Field, ...] = (
+    Field("world", "str", WORLD, "", "the world this config describes (not hashed)",
+          choices=(WORLD,)),
     Field("name", "text", "custom", "", "label of the experiment (not hashed)"),
     Field("controller", "str", "iant13", "", "rule set of the ground robots",
           choices=tuple(RULE_SETS)),
@@ -171,8 +101,8 @@ FIELDS: tuple[Field, ...] = (
     Field("drone.min_cluster_size", "int", 2, "tags",
           "piles at least this big carry a roundel the drone can see", 1, 10**7),
 )
-FIELD_BY_KEY: dict[str, Field] = {f.key: f for f in FIELDS}
-SECTIONS = sorted({f.key.split(".")[0] for f in FIELDS if "." in f.key} | {"parameters"})
+SCHEMA = Schema(FIELDS, tables=("parameters",))
+FIELD_BY_KEY: dict[str, Field] = SCHEMA.by_key
 
 
 # ------------------------------------------------------------- the config --
@@ -183,6 +113,8 @@ class Config:
     values: Mapping[str, Any]
     parameters: np.ndarray
     source: str = "<defaults>"
+    #: The world this config belongs to (``abm.worlds``).
+    world: ClassVar[str] = WORLD
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -197,9 +129,7 @@ class Config:
 
     def to_dict(self) -> dict[str, Any]:
         """Nested dict (TOML layout) of the resolved config."""
-        out: dict[str, Any] = {}
-        for key, val in self.values.items():
-            _set_nested(out, key, copy.deepcopy(val))
+        out = nested(self.values)
         out["parameters"] = self.parameter_dict
         return out
 
@@ -208,11 +138,12 @@ class Config:
         return dump_toml(self.to_dict())
 
     def config_hash(self) -> str:
-        """12 hex digits of SHA-256 over everything that changes results (not ``name``)."""
+        """12 hex digits of SHA-256 over everything that changes results (not
+        ``name`` or ``world``)."""
         d = self.to_dict()
         d.pop("name", None)
-        blob = json.dumps(d, sort_keys=True, separators=(",", ":"), default=float)
-        return hashlib.sha256(blob.encode()).hexdigest()[:12]
+        d.pop("world", None)
+        return content_hash(d)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> "Config":
         """A new validated config with dotted-key overrides applied."""
@@ -222,7 +153,7 @@ class Config:
         if self.values["tags.layout"] == "clusters":
             del raw["tags"]["count"]  # derived from tags.clusters, not given
         for key, val in overrides.items():
-            _apply_override(raw, key, val)
+            SCHEMA.apply_override(raw, key, val)
         return resolve(raw, source=self.source)
 
     def with_parameters(self, vec) -> "Config":
@@ -232,35 +163,6 @@ class Config:
 
 
 # ---------------------------------------------------------------- loading --
-def preset_names() -> list[str]:
-    """Names of the presets in ``data/``."""
-    return sorted(p.stem for p in DATA_DIR.glob("*.toml"))
-
-
-def find_config(preset_or_path: str | Path) -> Path:
-    """Resolve a preset name or a TOML path to a file, or raise ConfigError."""
-    p = Path(preset_or_path)
-    if p.is_file():
-        return p
-    cand = DATA_DIR / f"{preset_or_path}.toml"
-    if cand.is_file():
-        return cand
-    raise ConfigError(
-        f"no preset or file {str(preset_or_path)!r}; presets: {', '.join(preset_names())}"
-    )
-
-
-def read_toml(path: Path) -> dict[str, Any]:
-    """Parse a TOML file, turning syntax errors into one-line ConfigErrors."""
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"cannot parse {path}: {exc}") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
-
-
 def load_config(
     preset_or_path: str | Path | None = "testbed",
     overrides: Mapping[str, Any] | Iterable[str] | None = None,
@@ -278,8 +180,10 @@ def load_config(
         path = find_config(preset_or_path)
         raw = read_toml(path)
         source = str(path)
-    if not isinstance(overrides, Mapping):
-        overrides = parse_overrides(overrides or ())
+        if world_of(raw) != WORLD:
+            raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a "
+                              f"{WORLD} world")
+    overrides = as_overrides(overrides)
     if params_file is not None:
         rs, vec = load_parameter_file(params_file)
         if "controller" in overrides and overrides["controller"] != rs.name:
@@ -290,92 +194,17 @@ def load_config(
         raw["controller"] = rs.name
         raw["parameters"] = rs.as_dict(vec)
     for key, val in overrides.items():
-        _apply_override(raw, key, val)
+        SCHEMA.apply_override(raw, key, val)
     return resolve(raw, source=source)
-
-
-def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
-    """``["robots.count=6", "drone.enabled=false"]`` -> {key: value}.
-
-    Values are parsed as TOML (numbers, booleans, lists, quoted strings); a
-    bare word that is not valid TOML is taken as a string.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        if "=" not in item:
-            raise ConfigError(f"--set {item!r}: expected key=value, e.g. robots.count=6")
-        key, text = item.split("=", 1)
-        key = key.strip()
-        text = text.strip()
-        try:
-            value = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = text
-        out[key] = value
-    return out
-
-
-def _set_nested(d: dict, key: str, value: Any) -> None:
-    parts = key.split(".")
-    for p in parts[:-1]:
-        d = d.setdefault(p, {})
-    d[parts[-1]] = value
-
-
-def _apply_override(raw: dict, key: str, value: Any) -> None:
-    if key.startswith("parameters."):
-        raw.setdefault("parameters", {})
-        if not isinstance(raw["parameters"], dict):
-            raise ConfigError("[parameters] must be a table of name = value")
-        raw["parameters"][key.split(".", 1)[1]] = value
-        return
-    if key not in FIELD_BY_KEY:
-        raise ConfigError(_unknown_key_message(key))
-    _set_nested(raw, key, value)
-
-
-def _unknown_key_message(key: str) -> str:
-    section = key.rpartition(".")[0]  # "" for a top-level key
-    known = [f.key for f in FIELDS if f.key.rpartition(".")[0] == section]
-    if not known:
-        known = [f.key for f in FIELDS]
-    return f"unknown config key {key!r}; known keys: {', '.join(known)}"
-
-
-def _flatten(raw: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in raw.items():
-        key = f"{prefix}{k}"
-        if key == "parameters":
-            continue
-        if isinstance(v, dict):
-            if key not in SECTIONS:
-                raise ConfigError(_unknown_key_message(key))
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
 
 
 def resolve(raw: Mapping[str, Any], source: str = "<dict>") -> Config:
     """Validate a nested dict (TOML layout) into a Config."""
-    flat = _flatten(raw)
-    values: dict[str, Any] = {}
-    for key, val in flat.items():
-        if key not in FIELD_BY_KEY:
-            raise ConfigError(_unknown_key_message(key))
-        f = FIELD_BY_KEY[key]
-        values[key] = f.check(val)
-    for f in FIELDS:
-        values.setdefault(f.key, copy.deepcopy(f.default))
-    _check_consistency(values, set(flat))
+    values, given = SCHEMA.check(raw)
+    _check_consistency(values, given)
     rs = rule_set(values["controller"])
-    params = raw.get("parameters", {})
-    if not isinstance(params, Mapping):
-        raise ConfigError("[parameters] must be a table of name = value")
-    vec = rs.vector(params, "parameters.")
-    ordered = {f.key: values[f.key] for f in FIELDS}
-    return Config(values=ordered, parameters=vec, source=source)
+    vec = rs.vector(SCHEMA.table(raw, "parameters"), "parameters.")
+    return Config(values=values, parameters=vec, source=source)
 
 
 def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
@@ -515,29 +344,3 @@ def _rule_set_for(values: Mapping[str, Any], controller: Any, path: Path) -> Rul
         + (f", missing {', '.join(missing)}" if missing else "")
         + (f", unknown {', '.join(extra)}" if extra else "")
     )
-
-
-# ------------------------------------------------------------ TOML output --
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def dump_toml(d: Mapping[str, Any]) -> str:
-    """Write a two-level dict (scalars, then tables of scalars) as TOML."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, Mapping)]
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            lines.append("")
-            lines.append(f"[{k}]")
-            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items())
-    return "\n".join(lines) + "\n"

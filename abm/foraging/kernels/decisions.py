@@ -21,7 +21,7 @@ import math
 
 import numba as nb
 
-from abm.params import (
+from abm.foraging.params import (
     C7_FIDELITY,
     C7_INFORMED_DECAY,
     C7_LAY,

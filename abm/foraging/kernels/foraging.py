@@ -5,13 +5,13 @@ Implements the robot state machine of iAnt-Sim (facts 1.3-1.6 for iant13,
 pheromone waypoints (facts 1.5, 2.4) and the drone of DESIGN.md section 3.
 
 Random draws: each robot's decisions come from its own stream (``rrng[r]``,
-see :mod:`abm.kernels.decisions`); everything else (goal-step noise, tag
+see :mod:`abm.foraging.kernels.decisions`); everything else (goal-step noise, tag
 detection, sensor error, departure targets, the server's roulette, the
 drone) comes from the world stream ``wrng[0]``, in the order this file takes
-them. :mod:`abm.reference` takes the same draws in the same order.
+them. :mod:`abm.foraging.reference` takes the same draws in the same order.
 
 One tick: the drone moves and looks (if enabled), then robots 0..R-1 act in
-order, then the trace is recorded. State layout: :mod:`abm.kernels.state`.
+order, then the trace is recorded. State layout: :mod:`abm.foraging.kernels.state`.
 """
 
 import math
@@ -19,7 +19,7 @@ import math
 import numba as nb
 import numpy as np
 
-from abm.kernels.decisions import (
+from abm.foraging.kernels.decisions import (
     INFORMED_MEMORY,
     INFORMED_NONE,
     INFORMED_PHEROMONE,
@@ -30,8 +30,8 @@ from abm.kernels.decisions import (
     travel_giveup,
     turn_angle,
 )
-from abm.kernels.layouts import iround
-from abm.kernels.state import (
+from abm.foraging.kernels.layouts import iround
+from abm.foraging.kernels.state import (
     C_DELIVERIES,
     C_LOG,
     C_PHEROMONES,
@@ -76,7 +76,7 @@ from abm.kernels.state import (
     T_X,
     T_Y,
 )
-from abm.params import C7_DECAY, CTRL_IANT13, I13_DECAY
+from abm.foraging.params import C7_DECAY, CTRL_IANT13, I13_DECAY
 from abm.rng import normal, randint, uniform
 
 TWO_PI = 2.0 * math.pi
@@ -512,8 +512,8 @@ def run_foraging(s, params, rs, rf, rrng, grid, ph, phw, plog, counters, deliv,
                  trace, trace_drone, wrng, gains):
     """Run ``s.ticks`` ticks of the world in place; return the tags delivered.
 
-    Array arguments are the packed state of :mod:`abm.kernels.state` as
-    allocated by :func:`abm.world.build_world`.
+    Array arguments are the packed state of :mod:`abm.foraging.kernels.state` as
+    allocated by :func:`abm.foraging.world.build_world`.
     """
     nrob = rs.shape[0]
     ctrl = s.controller

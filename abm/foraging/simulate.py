@@ -9,21 +9,15 @@ every agent (:data:`TRACE_COLUMNS`).
 
 from __future__ import annotations
 
-import json
 import math
-import platform
 from dataclasses import dataclass
-from importlib import metadata
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from abm.config import Config
-from abm.io import atomic_path
-from abm.kernels.foraging import run_foraging
-from abm.kernels.state import (
+from abm.foraging.config import Config
+from abm.foraging.kernels.foraging import run_foraging
+from abm.foraging.kernels.state import (
     C_DELIVERIES,
     C_LOG,
     D_TICK,
@@ -35,8 +29,9 @@ from abm.kernels.state import (
     T_X,
     T_Y,
 )
-from abm.rng import as_seed_sequence, child
-from abm.world import World, build_world, tick_count
+from abm.foraging.world import World, build_world, tick_count
+from abm.seeding import as_seed_sequence, child
+from abm.stats import standard_error
 
 #: Columns of the per-replicate table, with units.
 RUN_COLUMNS = {
@@ -107,7 +102,7 @@ def warm_kernels() -> None:
     Called before fanning out to workers so that the compiled code is on
     disk before they start, and by benchmarks to time start-up.
     """
-    from abm.config import load_config
+    from abm.foraging.config import load_config
 
     cfg = load_config(None, {"duration_s": 1.0, "tick_s": 0.5, "drone.enabled": True})
     run_world(build_world(cfg, 0))
@@ -194,15 +189,6 @@ class SimulationResult:
         return summarize(self.runs)
 
 
-def standard_error(values, axis: int = -1):
-    """Standard error of the mean along ``axis`` (SD with n - 1, over sqrt(n));
-    NaN when there are fewer than two values."""
-    values = np.asarray(values, dtype=float)
-    if values.shape[axis] < 2:
-        return np.full(np.delete(values.shape, axis % values.ndim), np.nan)[()]
-    return stats.sem(values, axis=axis)
-
-
 def summarize(runs: pd.DataFrame) -> dict:
     """Mean and standard error per metric (tags collected, tags per hour)."""
     out: dict = {"replicates": int(len(runs))}
@@ -244,43 +230,3 @@ def simulate(config: Config, replicates: int = 10, seed=0, jobs: int = 1,
     runs = pd.DataFrame([r[0] for r in results], columns=list(RUN_COLUMNS))
     tr = pd.concat([r[1] for r in results], ignore_index=True) if trace else None
     return SimulationResult(runs=runs, trace=tr, config=config, seed=int(root.entropy))
-
-
-def provenance(config: Config, seed: int) -> dict:
-    """What produced a result: config, seed and package versions."""
-    versions = {}
-    for pkg in ("heteroswarm", "numpy", "numba", "pandas", "pyarrow"):
-        try:
-            versions[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            versions[pkg] = None
-    return {
-        "seed": seed,
-        "config_hash": config.config_hash(),
-        "config_toml": config.to_toml(),
-        "source": config.source,
-        "python": platform.python_version(),
-        "versions": versions,
-    }
-
-
-def write_parquet(df: pd.DataFrame, path: str | Path, meta: dict | None = None) -> None:
-    """Write ``df`` to a Parquet file atomically, with ``meta`` as JSON metadata."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    if meta is not None:
-        md = dict(table.schema.metadata or {})
-        md[b"heteroswarm"] = json.dumps(meta).encode()
-        table = table.replace_schema_metadata(md)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
-
-
-def read_metadata(path: str | Path) -> dict:
-    """The heteroswarm metadata stored in a Parquet file by :func:`write_parquet`."""
-    import pyarrow.parquet as pq
-
-    md = pq.read_schema(path).metadata or {}
-    return json.loads(md.get(b"heteroswarm", b"{}"))

@@ -1,9 +1,7 @@
 """``heteroswarm evolve``: argument wiring from the command line to :func:`evolve.loop.evolve`.
 
-Thin glue in heteroswarm.cli's conventions: every bad input is a one-line
-ConfigError (exit status 2) raised before any run directory is created or
-touched. ``register(subparsers)`` adds the subcommand to the main parser;
-``main(argv)`` runs it alone (``python -m evolve ...``).
+Every bad input is a one-line ConfigError (exit status 2) raised before any
+run directory is created or touched, and before any cluster is contacted.
 """
 
 from __future__ import annotations
@@ -15,8 +13,9 @@ import time
 from pathlib import Path
 
 from abm.errors import ConfigError
+from heteroswarm.args import jobs, seed
 
-__all__ = ["cmd_evolve", "default_out", "main", "register"]
+__all__ = ["default_out", "register", "run"]
 
 
 def _int(text: str) -> int:
@@ -27,9 +26,7 @@ def _int(text: str) -> int:
 
 
 def register(subparsers) -> argparse.ArgumentParser:
-    """Add the ``evolve`` subcommand to ``subparsers`` (of heteroswarm.cli's parser)."""
-    from heteroswarm.cli import _jobs, _seed
-
+    """Add the ``evolve`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         "evolve", help="evolve controller parameters with a GA",
         description="Evolve the controller's parameters on a world with a GA (DEAP operators, "
@@ -52,14 +49,14 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--elites", type=_int, metavar="K", help="genomes copied unchanged")
     p.add_argument("--post-evaluations", dest="post_evaluations", type=_int, metavar="N",
                    help="runs of the final best and mean genomes on fresh seeds (default 1000)")
-    p.add_argument("--jobs", type=_jobs, default=None, metavar="J",
+    p.add_argument("--jobs", type=jobs, default=None, metavar="J",
                    help="worker processes, -1 for all cores (default -1)")
     p.add_argument("--backend", default="loky", metavar="loky|dask|ray",
                    help="loky: local processes (default); dask: a distributed scheduler "
                         "(--scheduler) or a LocalCluster; ray: Ray's joblib backend")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler (tcp://host:8786) or Ray address")
-    p.add_argument("--seed", type=_seed, default=None, metavar="S", help="root seed (default 0)")
+    p.add_argument("--seed", type=seed, default=None, metavar="S", help="root seed (default 0)")
     p.add_argument("--out", metavar="RUN_DIR",
                    help="new run directory (default runs/<name>-<ga>-s<seed>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR",
@@ -68,7 +65,7 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="progress bar on stderr (default: on a terminal; otherwise one line "
                         "per generation)")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
-    p.set_defaults(func=cmd_evolve)
+    p.set_defaults(func=run)
     return p
 
 
@@ -79,8 +76,8 @@ def default_out(config, ga_name: str, seed: int) -> Path:
 
 def _settings(args):
     """(objective, GA settings, seed, run dir, resume) from the arguments, all validated."""
-    from abm.config import load_config
-    from evolve.objective import ForagingObjective
+    from abm.worlds import load as load_config
+    from evolve.objective import objective_for
     from evolve.parallel import BACKENDS
     from evolve.presets import ga_preset
     from evolve.rundir import RunDirectory
@@ -112,7 +109,7 @@ def _settings(args):
             config = run.load_config()
         else:
             config = load_config(args.config, args.overrides)
-        return ForagingObjective(config), ga, seed, run.path, True
+        return objective_for(config), ga, seed, run.path, True
     if args.config is None:
         raise ConfigError("PRESET_OR_TOML is required (a preset in data/ or a TOML file), "
                           "unless --resume RUN_DIR is given")
@@ -120,26 +117,23 @@ def _settings(args):
     ga = ga_preset(args.ga or "default").replace(**given)
     seed = 0 if args.seed is None else args.seed
     out = Path(args.out) if args.out is not None else default_out(config, ga.name, seed)
-    RunDirectory(out).check_new()
-    return ForagingObjective(config), ga, seed, out, False
+    return objective_for(config), ga, seed, out, False
 
 
-def cmd_evolve(args) -> int:
+def run(args) -> int:
     from evolve.loop import evolve
     from evolve.parallel import Evaluator
+    from evolve.rundir import FINISHED, open_run
 
     objective, ga, seed, run_dir, resume = _settings(args)
-    jobs = -1 if args.jobs is None else args.jobs
-    if resume:
-        # Validate against the checkpoint before connecting to anything.
-        from evolve.rundir import RunDirectory
-
-        state = RunDirectory(run_dir).load_for_resume(objective, ga, seed)
-        if state.finished and state.post["generations"] == ga.generations:
-            print(f"{run_dir}: already complete ({state.generation} generations); "
-                  "give a larger --generations to extend it")
-            return 0
-    with Evaluator(backend=args.backend, jobs=jobs, scheduler=args.scheduler) as ev:
+    n_jobs = -1 if args.jobs is None else args.jobs
+    # Validate the directory (and a checkpoint) before connecting to anything.
+    opened = open_run(run_dir, objective, ga, seed, resume)
+    if opened.mode == FINISHED:
+        print(f"{run_dir}: already complete ({opened.state.generation} generations); "
+              "give a larger --generations to extend it")
+        return 0
+    with Evaluator(backend=args.backend, jobs=n_jobs, scheduler=args.scheduler) as ev:
         print(f"evolve {objective.name} [{objective.config.config_hash()}]: {ga.name} GA, "
               f"{ga.population} x {ga.generations} x {ga.evaluations}, seed {seed}, "
               f"{ev.describe()}; run directory {run_dir}", file=sys.stderr, flush=True)
@@ -152,25 +146,12 @@ def cmd_evolve(args) -> int:
         print(json.dumps({"run_dir": str(run_dir), "generations": result.state.generation,
                           "seed": result.state.seed, "best": best["fitness"],
                           "mean_genome": mean["fitness"],
-                          "parameters": objective.config.rule_set.as_dict(best["genome"])}))
+                          "parameters": dict(zip(objective.names, map(float, best["genome"])))}))
     else:
-        unit = "tags per run"
+        unit = objective.unit
         print(f"best genome:  {best['fitness']['mean']:.3f} ± {best['fitness']['se']:.3f} "
               f"{unit} over {best['fitness']['n']} fresh runs\n"
               f"mean genome:  {mean['fitness']['mean']:.3f} ± {mean['fitness']['se']:.3f} "
               f"{unit}\nrun directory: {run_dir} (best.json, best_parameters.csv, "
               "generations.parquet, evaluations.parquet)")
     return 0
-
-
-def main(argv=None) -> int:
-    """Run ``evolve`` alone, with heteroswarm.cli's error handling (exit 2 on bad input)."""
-    from heteroswarm.cli import _Parser, run_parser
-
-    parser = _Parser(prog="heteroswarm")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    register(sub)
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] != "evolve":
-        argv = ["evolve", *argv]
-    return run_parser(parser, argv)

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from abm.config import Config
-from abm.kernels.foraging import edge_target
-from abm.kernels.state import (
+from abm.foraging.config import Config
+from abm.foraging.kernels.foraging import edge_target
+from abm.foraging.kernels.state import (
     C_REPORTS_LEFT,
     DEPARTING,
     DR_X,
@@ -38,15 +38,14 @@ from abm.kernels.state import (
     R_Y,
     Settings,
 )
-from abm.layouts import TagLayout, pile_sizes, place
+from abm.foraging.layouts import TagLayout, pile_sizes, place
 from abm.rng import (
-    as_seed_sequence,
-    child,
     decision_seed_from_seedseq,
     decision_stream,
     stream_from_seedseq,
     streams_array,
 )
+from abm.seeding import as_seed_sequence, child
 
 # Sensor error measured on the physical iAnts (facts 2.5): SD per axis =
 # max(slope * d + intercept, 0), d the distance from the nest. Intercepts in m.
@@ -60,9 +59,9 @@ OBSERVED_ERROR = {
 
 @dataclass
 class World:
-    """All state of one run, as :func:`abm.kernels.foraging.run_foraging` takes it.
+    """All state of one run, as :func:`abm.foraging.kernels.foraging.run_foraging` takes it.
 
-    Array layouts (columns) are those of :mod:`abm.kernels.state`.
+    Array layouts (columns) are those of :mod:`abm.foraging.kernels.state`.
     """
 
     config: Config
@@ -100,7 +99,7 @@ class World:
                    "bstart", "bitems", "scratch", "trace", "trace_drone", "wrng", "gains")
 
     def kernel_args(self) -> tuple:
-        """The arguments of :func:`abm.kernels.foraging.run_foraging`, in order."""
+        """The arguments of :func:`abm.foraging.kernels.foraging.run_foraging`, in order."""
         return tuple(getattr(self, a) for a in self.KERNEL_ARGS)
 
     @property

@@ -7,7 +7,7 @@ few arrays (see bench/README.md).
 
 Coordinates are in cells: cell (i, j) has its centre at (i, j); the arena
 spans [-0.5, W - 0.5] x [-0.5, H - 0.5]. Time is in ticks. Everything is
-allocated once by :mod:`abm.world` and changed in place by the kernels.
+allocated once by :mod:`abm.foraging.world` and changed in place by the kernels.
 """
 
 from typing import NamedTuple

@@ -1,6 +1,6 @@
 """Tag layouts: iAnt-Sim's pile placement (facts 1.8), compiled.
 
-Pile sizes come from :func:`abm.layouts.pile_sizes`; this module places them.
+Pile sizes come from :func:`abm.foraging.layouts.pile_sizes`; this module places them.
 Pile centres are uniform integer cells at least ``radius`` from the walls,
 rejected when closer than ``min_sep`` to an earlier centre or than
 ``nest_clear`` to the nest. A pile's tags are packed around its centre:

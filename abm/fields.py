@@ -1,0 +1,320 @@
+"""Validated config fields, shared by every world: the field table, TOML
+presets and files, dotted ``--set`` overrides, and TOML output.
+
+A world declares its fields once as a :class:`Schema` (each :class:`Field`
+with its type, default, allowed range, unit and meaning; the README's config
+tables are generated from them) and its free-form tables (``[parameters]``
+of the foraging world, ``[gains]`` of the coverage world), whose names the
+world validates itself. This module turns raw TOML into checked values, and
+every bad value into one :class:`~abm.errors.ConfigError` line naming the
+field and what is allowed.
+
+Which world a config describes is its top-level ``world`` key
+(``"foraging"`` when absent, so older files still load).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from abm.errors import ConfigError
+
+__all__ = [
+    "DATA_DIR",
+    "DEFAULT_WORLD",
+    "Field",
+    "Schema",
+    "dump_toml",
+    "find_config",
+    "parse_overrides",
+    "preset_names",
+    "read_toml",
+    "set_nested",
+    "world_of",
+]
+
+#: The presets shipped with the toolkit (``data/<name>.toml``).
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+#: The world of a config without a ``world`` key.
+DEFAULT_WORLD = "foraging"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One config field: dotted key, kind, default, allowed range, unit, meaning.
+
+    kind: "float", "int", "bool", "text" (any string), "str" (one of
+    ``choices``), "intlist" or "floatlist".
+    ``low``/``high`` bound numbers (and list items); ``open_low`` makes the
+    lower bound exclusive.
+    """
+
+    key: str
+    kind: str
+    default: Any
+    unit: str
+    meaning: str
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+    choices: tuple[str, ...] = ()
+
+    def allowed(self) -> str:
+        """What the field accepts, in words (used in every error message)."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "text":
+            return "a string"
+        if self.kind == "str":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo = "(" if self.open_low else "["
+        rng = f"{lo}{_fmt(self.low)}, {_fmt(self.high)}]"
+        if self.kind == "intlist":
+            return f"a list of integers in {rng}"
+        if self.kind == "floatlist":
+            return f"a list of numbers in {rng}"
+        return f"{'an integer' if self.kind == 'int' else 'a number'} in {rng}"
+
+    def check(self, value: Any) -> Any:
+        """Return the value coerced to the field's type, or raise ConfigError."""
+        bad = ConfigError(f"{self.key} = {value!r} is not allowed; expected {self.allowed()}"
+                          + (f" ({self.unit})" if self.unit not in ("", "1") else ""))
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise bad
+            return value
+        if self.kind == "text":
+            if not isinstance(value, str):
+                raise bad
+            return value
+        if self.kind == "str":
+            if not isinstance(value, str) or value not in self.choices:
+                raise bad
+            return value
+        if self.kind in ("intlist", "floatlist"):
+            if not isinstance(value, list) or not value:
+                raise bad
+            return [self._number(v, bad, integer=self.kind == "intlist") for v in value]
+        return self._number(value, bad, integer=self.kind == "int")
+
+    def _number(self, value, bad, integer):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad
+        if integer:
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise bad
+                value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise bad
+        if self.low is not None and (value < self.low or (self.open_low and value == self.low)):
+            raise bad
+        if self.high is not None and value > self.high:
+            raise bad
+        return value
+
+
+def _fmt(x) -> str:
+    return "inf" if x is None else f"{x:g}"
+
+
+class Schema:
+    """The ordered fields of one world, plus the names of its free-form tables."""
+
+    def __init__(self, fields: Iterable[Field], tables: Iterable[str] = ()):
+        self.fields: tuple[Field, ...] = tuple(fields)
+        self.by_key: dict[str, Field] = {f.key: f for f in self.fields}
+        if len(self.by_key) != len(self.fields):
+            raise ValueError("duplicate field keys")
+        self.tables: tuple[str, ...] = tuple(tables)
+        self.sections = sorted({f.key.split(".")[0] for f in self.fields if "." in f.key}
+                               | set(self.tables))
+
+    def __iter__(self):
+        return iter(self.fields)
+
+    def unknown_key_message(self, key: str) -> str:
+        """One line naming an unknown key and the known keys of its section."""
+        section = key.rpartition(".")[0]  # "" for a top-level key
+        known = [f.key for f in self.fields if f.key.rpartition(".")[0] == section]
+        if not known:
+            known = [f.key for f in self.fields]
+        return f"unknown config key {key!r}; known keys: {', '.join(known)}"
+
+    def apply_override(self, raw: dict, key: str, value: Any) -> None:
+        """Set dotted ``key`` in the nested dict ``raw``, refusing unknown keys."""
+        head, _, name = key.partition(".")
+        if head in self.tables and name:
+            raw.setdefault(head, {})
+            if not isinstance(raw[head], dict):
+                raise ConfigError(f"[{head}] must be a table of name = value")
+            raw[head][name] = value
+            return
+        if key not in self.by_key:
+            raise ConfigError(self.unknown_key_message(key))
+        set_nested(raw, key, value)
+
+    def flatten(self, raw: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+        """Dotted keys of a nested dict, without the free-form tables."""
+        out: dict[str, Any] = {}
+        for k, v in raw.items():
+            key = f"{prefix}{k}"
+            if not prefix and key in self.tables:
+                continue
+            if isinstance(v, dict):
+                if key not in self.sections:
+                    raise ConfigError(self.unknown_key_message(key))
+                out.update(self.flatten(v, key + "."))
+            else:
+                out[key] = v
+        return out
+
+    def check(self, raw: Mapping[str, Any]) -> tuple[dict[str, Any], set[str]]:
+        """(every field's checked value in schema order, the keys ``raw`` gave)."""
+        flat = self.flatten(raw)
+        values: dict[str, Any] = {}
+        for key, val in flat.items():
+            if key not in self.by_key:
+                raise ConfigError(self.unknown_key_message(key))
+            values[key] = self.by_key[key].check(val)
+        ordered = {f.key: values[f.key] if f.key in values else copy.deepcopy(f.default)
+                   for f in self.fields}
+        return ordered, set(flat)
+
+    def table(self, raw: Mapping[str, Any], name: str) -> Mapping[str, Any]:
+        """The free-form table ``name`` of ``raw`` (empty if absent), checked to be a table."""
+        t = raw.get(name, {})
+        if not isinstance(t, Mapping):
+            raise ConfigError(f"[{name}] must be a table of name = value")
+        return t
+
+
+# ---------------------------------------------------------------- loading --
+def preset_names(world: str | None = None) -> list[str]:
+    """Names of the presets in ``data/`` (of one world, if given)."""
+    names = sorted(p.stem for p in DATA_DIR.glob("*.toml"))
+    if world is None:
+        return names
+    return [n for n in names if world_of(read_toml(DATA_DIR / f"{n}.toml")) == world]
+
+
+def find_config(preset_or_path: str | Path) -> Path:
+    """Resolve a preset name or a TOML path to a file, or raise ConfigError."""
+    p = Path(preset_or_path)
+    if p.is_file():
+        return p
+    cand = DATA_DIR / f"{preset_or_path}.toml"
+    if cand.is_file():
+        return cand
+    raise ConfigError(
+        f"no preset or file {str(preset_or_path)!r}; presets: {', '.join(preset_names())}"
+    )
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Parse a TOML file, turning syntax errors into one-line ConfigErrors."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"cannot parse {path}: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
+
+
+def world_of(raw: Mapping[str, Any]) -> str:
+    """The world a raw config names (``DEFAULT_WORLD`` if it names none)."""
+    w = raw.get("world", DEFAULT_WORLD)
+    if not isinstance(w, str):
+        raise ConfigError(f"world = {w!r} is not allowed; expected a string such as "
+                          f"{DEFAULT_WORLD!r}")
+    return w
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
+    """``["robots.count=6", "drone.enabled=false"]`` -> {key: value}.
+
+    Values are parsed as TOML (numbers, booleans, lists, quoted strings); a
+    bare word that is not valid TOML is taken as a string.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: expected key=value, e.g. robots.count=6")
+        key, text = item.split("=", 1)
+        key = key.strip()
+        text = text.strip()
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key] = value
+    return out
+
+
+def as_overrides(overrides: Mapping[str, Any] | Iterable[str] | None) -> dict[str, Any]:
+    """A mapping of dotted keys, from a mapping or from ``--set`` strings."""
+    if isinstance(overrides, Mapping):
+        return dict(overrides)
+    return parse_overrides(overrides or ())
+
+
+def set_nested(d: dict, key: str, value: Any) -> None:
+    """``d["a"]["b"] = value`` for ``key = "a.b"`` (tables created as needed)."""
+    parts = key.split(".")
+    for p in parts[:-1]:
+        d = d.setdefault(p, {})
+    d[parts[-1]] = value
+
+
+def nested(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The nested (TOML-layout) dict of a flat dotted-key mapping (deep copies)."""
+    out: dict[str, Any] = {}
+    for key, val in values.items():
+        set_nested(out, key, copy.deepcopy(val))
+    return out
+
+
+def content_hash(doc: Mapping[str, Any]) -> str:
+    """12 hex digits of SHA-256 over a JSON-able document (sorted keys)."""
+    import hashlib
+
+    blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), default=float)
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+# ------------------------------------------------------------ TOML output --
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def dump_toml(d: Mapping[str, Any]) -> str:
+    """Write a two-level dict (scalars, then tables of scalars) as TOML."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, Mapping)]
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            lines.append("")
+            lines.append(f"[{k}]")
+            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items())
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,101 @@
+"""What every subcommand of the ``heteroswarm`` command shares: a parser with
+one-line errors, the argument types, the world arguments, and the runner
+that turns bad input into exit status 2.
+
+Every bad input (unknown config key, value out of range, malformed file,
+bad option) ends in one line on stderr and exit status 2, before any output
+file is written; Ctrl-C ends in status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from abm.errors import ConfigError
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "Parser",
+    "add_world_args",
+    "jobs",
+    "positive_int",
+    "run_parser",
+    "seed",
+]
+
+EXIT_BAD_INPUT = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump), exit status 2, and no
+    abbreviated options (a typo must not silently pick another option)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):  # noqa: D102 - argparse API
+        raise ConfigError(f"{self.prog}: {message}")
+
+
+def _int(text: str, what: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    v = _int(text, "a positive integer")
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    return v
+
+
+def seed(text: str) -> int:
+    """A root seed: an integer >= 0."""
+    v = _int(text, "an integer >= 0")
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {v}")
+    return v
+
+
+def jobs(text: str) -> int:
+    """Worker processes: an integer >= 1, or -1 for every core."""
+    v = _int(text, "a positive integer or -1")
+    if v == 0 or v < -1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer or -1 (all cores), got {v}")
+    return v
+
+
+def add_world_args(p: argparse.ArgumentParser, params: bool = True) -> None:
+    """PRESET_OR_TOML, ``--set`` and (optionally) ``--params``."""
+    from abm.fields import preset_names
+
+    p.add_argument("config", metavar="PRESET_OR_TOML",
+                   help=f"a preset in data/ ({', '.join(preset_names())}) or a TOML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config field, e.g. --set drone.enabled=false "
+                        "--set tags.clusters=[8,8,8,8] --set robots.count=6 (repeatable)")
+    if params:
+        p.add_argument("--params", metavar="FILE",
+                       help="controller parameters: a run directory, best.json, a CSV in "
+                            "iAnt-Sim's layout or a TOML [parameters] table")
+
+
+def run_parser(parser: argparse.ArgumentParser, argv=None, func=None) -> int:
+    """Parse ``argv`` and run the chosen command (``func`` or ``args.func``).
+
+    Bad input ends as one line on stderr and exit status 2; Ctrl-C as 130.
+    """
+    try:
+        args = parser.parse_args(argv)
+        return (func or args.func)(args)
+    except ConfigError as exc:
+        print(f"heteroswarm: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("heteroswarm: interrupted", file=sys.stderr)
+        return 130

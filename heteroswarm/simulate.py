@@ -1,0 +1,82 @@
+"""``heteroswarm simulate``: seeded replicates of a foraging world."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from abm.errors import ConfigError
+from heteroswarm.args import add_world_args, jobs, positive_int, seed
+
+
+def register(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("simulate", help="run seeded replicates of a foraging world",
+                       description="Run N seeded replicates of a foraging world and report "
+                                   "tags collected (mean ± standard error).")
+    add_world_args(p)
+    p.add_argument("--replicates", type=positive_int, default=10, metavar="N",
+                   help="number of replicates (default 10)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
+    p.add_argument("--jobs", type=jobs, default=1, metavar="J",
+                   help="worker processes, -1 for all cores (default 1)")
+    p.add_argument("--out", metavar="FILE.parquet", help="write one row per replicate")
+    p.add_argument("--trace", metavar="FILE.parquet",
+                   help="write every robot's and the drone's position and state per tick")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when it is a terminal)")
+    p.set_defaults(func=run)
+    return p
+
+
+def load(args):
+    """The foraging config named by the world arguments."""
+    from abm.foraging.config import load_config
+
+    return load_config(args.config, args.overrides, args.params)
+
+
+def run(args) -> int:
+    from abm.foraging.simulate import simulate
+    from abm.io import provenance, write_parquet
+
+    cfg = load(args)
+    for opt in ("out", "trace"):
+        path = getattr(args, opt)
+        if path is not None and Path(path).is_dir():
+            raise ConfigError(f"--{opt} {path} is a directory; give a file name")
+    result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
+                      trace=args.trace is not None, progress=args.progress)
+    meta = provenance(cfg, result.seed)
+    if args.out:
+        write_parquet(result.runs, args.out, meta)
+    if args.trace:
+        write_parquet(result.trace, args.trace, meta)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps({"config": cfg["name"], "config_hash": cfg.config_hash(),
+                          "controller": cfg["controller"], "drone": cfg["drone.enabled"],
+                          "seed": result.seed, "tags_total": cfg["tags.count"], **summary,
+                          "out": args.out, "trace": args.trace}))
+    else:
+        print(format_summary(cfg, summary, result.seed))
+        if args.out:
+            print(f"runs:  {args.out} ({len(result.runs)} rows)")
+        if args.trace:
+            print(f"trace: {args.trace} ({len(result.trace)} rows)")
+    return 0
+
+
+def format_summary(cfg, summary: dict, seed: int) -> str:
+    """The human-readable summary of a simulate call."""
+    layout = cfg["tags.layout"]
+    if layout == "clusters":
+        layout = "clusters " + "+".join(str(c) for c in cfg["tags.clusters"])
+    head = (f"{cfg['name']} [{cfg.config_hash()}]: {cfg['controller']}, {cfg['robots.count']} "
+            f"robots, {cfg['tags.count']} tags ({layout}), drone "
+            f"{'on' if cfg['drone.enabled'] else 'off'}; {summary['replicates']} replicates, "
+            f"seed {seed}")
+    tc, th = summary["tags_collected"], summary["tags_per_hour"]
+    return (f"{head}\n  tags collected  {tc['mean']:8.2f} ± {tc['se']:.2f}\n"
+            f"  tags per hour   {th['mean']:8.2f} ± {th['se']:.2f}")
