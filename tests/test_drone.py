@@ -40,11 +40,19 @@ def test_drone_flies_at_its_speed_along_the_loop():
     v = w.settings.drone_speed
     assert steps.max() <= v + 1e-4
     assert np.mean(np.abs(steps - v) < 1e-4) > 0.8  # straight lanes: exactly v per tick
-    loop_len = np.sum(np.hypot(*np.diff(w.path, axis=0).T))
-    period = loop_len / v
-    k = int(round(period))
-    if abs(period - k) < 1e-9:  # the trace repeats after one loop
-        assert np.allclose(w.trace_drone[k:2 * k], w.trace_drone[:k], atol=1e-3)
+
+
+@pytest.mark.parametrize("ticks_per_loop", [400, 1000])
+def test_drone_flight_repeats_after_one_loop(ticks_per_loop):
+    """At a speed of one loop per k ticks the test bed's drone trace has period k."""
+    w = build_world(load_config("testbed"), 0, trace=True)
+    loop_len = float(np.sum(np.hypot(*np.diff(w.path, axis=0).T)))
+    k = ticks_per_loop
+    w.settings = w.settings._replace(drone_speed=loop_len / k)
+    run_foraging(*w.kernel_args())
+    assert len(w.trace_drone) >= 2 * k
+    assert np.allclose(w.trace_drone[k:2 * k], w.trace_drone[:k], atol=1e-3)
+    assert not np.allclose(w.trace_drone[k // 2:k // 2 + k], w.trace_drone[:k], atol=1e-3)
 
 
 @pytest.mark.parametrize("r_m", [0.0, 0.1, 0.25, 0.45])

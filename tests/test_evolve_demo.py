@@ -4,6 +4,7 @@ parameters, says where the outputs are, and reuses its own finished run."""
 import json
 
 import pandas as pd
+import pytest
 
 from abm.foraging.config import load_parameter_file
 from heteroswarm.cli import main as cli_main
@@ -39,9 +40,19 @@ def test_demo_evolves_then_compares_with_the_evolved_parameters(tmp_path, capsys
         sizes = [int(c) for c in clusters.split(",")]
         cfg = base.with_overrides({"tags.clusters": sizes, "drone.enabled": bool(drone)})
         assert set(grp.config_hash) == {cfg.config_hash()}
-    table = pd.read_csv(out / "comparison.csv")
-    assert list(table.treatment) == ["1 x 32", "4 x 8"]
-    assert (table.on_mean / table.off_mean).round(6).tolist() == table.ratio.round(6).tolist()
+    # The printed table equals the replicate rows aggregated here, independently.
+    table = pd.read_csv(out / "comparison.csv").set_index("treatment")
+    assert list(table.index) == ["1 x 32", "4 x 8"]
+    agg = runs.groupby(["treatment", "drone"]).tags_per_hour.agg(["mean", "sem", "count"])
+    for name in table.index:
+        off, on = agg.loc[(name, False)], agg.loc[(name, True)]
+        row = table.loc[name]
+        assert row.replicates == off["count"] == on["count"] == 3
+        assert row.off_mean == pytest.approx(off["mean"]) and row.on_mean == pytest.approx(on["mean"])
+        assert row.off_se == pytest.approx(off["sem"]) and row.on_se == pytest.approx(on["sem"])
+        assert row.ratio == pytest.approx(on["mean"] / off["mean"])
+        printed = [line for line in text.splitlines() if line.startswith(name)][0]
+        assert f"{on['mean'] / off['mean']:.2f}" in printed
 
 
 def test_running_the_demo_again_reuses_the_finished_run(tmp_path, capsys):

@@ -8,6 +8,7 @@ import signal
 
 import numpy as np
 import pytest
+from deap import benchmarks
 from scipy import stats
 
 from abm.foraging.config import load_config
@@ -49,19 +50,24 @@ def test_finds_the_global_optimum_of_the_5d_rastrigin_function(seed):
 
 
 def test_elitism_never_loses_the_best_and_logbook_matches_the_population():
+    """The Logbook's statistics equal DEAP's Rastrigin recomputed on each generation's
+    genomes (not the scores the loop stored), and the best never gets worse."""
     ga = ga_preset("default").replace(population=20, generations=15, evaluations=1)
     res = evolve(BenchmarkObjective("rastrigin", 5), ga, 3, **quiet())
     st = res.state
     maxima = [rec["max"] for rec in res.logbook]
     assert all(b >= a for a, b in itertools.pairwise(maxima))
+    every = []
     for g, rec in enumerate(res.logbook):
-        f = st.fitness(g)
+        f = np.array([-benchmarks.rastrigin(list(x))[0] for x in st.genomes[g]])
+        every.append(f)
         assert rec["gen"] == g and rec["nevals"] == 20
-        assert rec["avg"] == pytest.approx(f.mean()) and rec["max"] == f.max()
-        assert rec["min"] == f.min() and rec["best"] == int(np.argmax(f))
-    # The hall of fame holds the best genomes ever seen, best first.
-    every = np.concatenate([st.fitness(g) for g in range(st.generation)])
-    assert st.hof[0].fitness.values[0] == every.max()
+        assert rec["avg"] == pytest.approx(f.mean()) and rec["std"] == pytest.approx(f.std())
+        assert rec["max"] == pytest.approx(f.max()) and rec["min"] == pytest.approx(f.min())
+        assert rec["best"] == int(np.argmax(f))
+    # The hall of fame holds the best genome ever seen, best first.
+    every = np.concatenate(every)
+    assert -benchmarks.rastrigin(list(st.hof[0].genome))[0] == pytest.approx(every.max())
     assert np.array_equal(res.best_genome, st.hof[0].genome)
 
 

@@ -7,7 +7,7 @@ import pytest
 from deap import benchmarks
 
 from abm.foraging.config import load_config
-from abm.foraging.simulate import run_once
+from abm.foraging.reference import run_reference
 from abm.foraging.world import build_world
 from abm.seeding import as_seed_sequence, child
 from evolve.foraging import ForagingObjective
@@ -19,15 +19,21 @@ def objective():
     return ForagingObjective(load_config("testbed", {"duration_s": 600.0}))
 
 
-def test_foraging_score_is_run_once_with_the_genome_and_both_seeds(objective):
+def test_each_score_is_the_deliveries_of_the_reference_run_of_that_world(objective):
+    """Score e = tags the plain-Python reference delivers in the world of (genome,
+    own[e], layout shared[e]): an implementation independent of the kernel that
+    evaluate() runs."""
     root = as_seed_sequence(3)
     genome = objective.random(np.random.default_rng(0))
     shared = [child(root, 2, 0, e) for e in range(3)]
     own = [child(root, 3, 0, 5, e) for e in range(3)]
     scores = objective.evaluate(genome, shared, own)
+    assert scores.dtype == np.float64 and scores.shape == (3,)
     cfg = objective.config.with_parameters(genome)
-    direct = [run_once(cfg, seed=o, layout_seed=s).tags_collected for s, o in zip(shared, own)]
-    assert scores.dtype == np.float64 and list(scores) == direct
+    reference = [len(run_reference(build_world(cfg, o, layout_seed=s), record_trace=False).deliveries)
+                 for s, o in zip(shared, own)]
+    assert scores.tolist() == reference
+    assert 0 < max(reference) <= cfg["tags.count"]  # something was collected, never too much
 
 
 def test_the_shared_seed_fixes_the_layout_for_every_individual(objective):

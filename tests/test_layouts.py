@@ -1,10 +1,11 @@
 """Tag layouts: iAnt-Sim's pile counts, explicit clusters, placement invariants."""
 
+import re
 from collections import Counter
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, reject, settings
 from hypothesis import strategies as st
 
 from abm.errors import ConfigError
@@ -108,11 +109,18 @@ def test_tags_never_share_a_cell_and_stay_inside(side, layout, sizes, piles, see
         over["tags.count"] = 64
     else:
         over["tags.count"] = sum(sizes)
+    count = sum(sizes) if layout == "clusters" else over["tags.count"]
+    cells = round(side / 0.08) * round(0.8 * side / 0.08)
+    # Only layouts that fit: at most a quarter of the cells (refusals are tested below).
+    assume(count <= (cells - 1) // 4)
+    cfg = load_config("testbed", over)
     try:
-        cfg = load_config("testbed", over)
         lay = build_layout(cfg, seed)
-    except ConfigError:
-        return  # too many tags for the arena: refused, as it must be
+    except ConfigError as exc:
+        # Rejection sampling may find no room for the pile centres in a small arena:
+        # not an example of a placed layout (the refusal itself is tested below).
+        assert "could not place the pile centres" in str(exc)
+        reject()
     w, h = grid_size(cfg)
     cells = set(zip(lay.x.tolist(), lay.y.tolist()))
     assert len(cells) == len(lay.x) == cfg["tags.count"]
@@ -120,6 +128,17 @@ def test_tags_never_share_a_cell_and_stay_inside(side, layout, sizes, piles, see
     assert lay.x.min() >= 0 and lay.x.max() < w and lay.y.min() >= 0 and lay.y.max() < h
     assert all(lay.grid[y, x] == i for i, (x, y) in enumerate(zip(lay.x, lay.y)))
     assert int((lay.grid >= 0).sum()) == len(lay.x)
+
+
+@pytest.mark.parametrize("over, message", [
+    ({"tags.layout": "random", "tags.count": 31 * 31}, "tags.count = 961 does not fit: the arena has 960 free cells"),
+    ({"tags.clusters": [500, 500]}, "tags.count = 1000 does not fit: the arena has 960 free cells"),
+    ({"tags.layout": "power_law", "tags.count": 100}, "power_law layout needs a multiple of 64"),
+    ({"tags.layout": "clustered", "tags.piles": 3, "tags.count": 32}, "multiple of tags.piles = 3"),
+])
+def test_layouts_that_cannot_exist_are_refused_when_the_config_loads(over, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_config("testbed", over)
 
 
 def test_same_layout_seed_same_layout():

@@ -31,3 +31,63 @@ def test_every_parameter_is_documented():
 def test_every_output_column_is_documented():
     for name, meaning in {**RUN_COLUMNS, **TRACE_COLUMNS}.items():
         assert f"| `{name}` | {meaning} |" in README, name
+
+
+def _subcommands():
+    import argparse
+
+    from heteroswarm.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+def _synopses() -> dict[str, str]:
+    """Each subcommand's synopsis text in the README's code blocks (all fragments joined)."""
+    out: dict[str, str] = {}
+    for block in README.split("```")[1::2]:
+        current = None
+        for line in block.splitlines():
+            words = line.split()
+            code = line.split("#")[0]  # drop comments
+            if line.startswith("heteroswarm ") and len(words) > 1:
+                current = words[1] if not words[1].startswith("-") else None
+                if current is not None:
+                    out[current] = out.get(current, "") + " " + code
+            elif current is not None and line.startswith(" ") and line.strip().startswith("["):
+                out[current] += " " + code
+            else:
+                current = None
+    return out
+
+
+def _options(parser) -> set[str]:
+    return {s for a in parser._actions for s in a.option_strings
+            if s.startswith("--") and s != "--help"}
+
+
+def test_every_subcommand_has_a_synopsis_with_exactly_its_real_options():
+    """README synopses and argparse stay in step: no option missing, none invented."""
+    import re
+
+    synopses = _synopses()
+    commands = _subcommands()
+    assert set(synopses) == set(commands)
+    for name, parser in commands.items():
+        documented = set(re.findall(r"--[a-z][a-z-]*", synopses[name]))
+        documented.discard("--help")
+        assert documented == _options(parser), name
+
+
+def test_every_option_of_every_subcommand_is_in_the_readme():
+    for name, parser in _subcommands().items():
+        for opt in _options(parser):
+            assert opt in README, f"{name} {opt}"
+
+
+def test_every_preset_is_in_the_readme():
+    from abm.fields import preset_names
+
+    for name in preset_names():
+        assert f"| `{name}` |" in README, name

@@ -6,6 +6,7 @@ import pytest
 
 from abm.foraging.config import load_config
 from abm.foraging.simulate import RUN_COLUMNS, TRACE_COLUMNS, run_once, simulate, summarize
+from abm.foraging.world import build_world
 from abm.io import read_metadata, write_parquet
 
 
@@ -76,12 +77,47 @@ def test_run_once_is_a_pure_function_of_config_and_seed(cfg):
     assert np.array_equal(a.delivery_ticks, b.delivery_ticks)
 
 
-def test_layout_seed_gives_common_random_numbers():
-    cfg = load_config("iant-sim", {"duration_s": 300.0})
-    lay = np.random.SeedSequence(77)
-    a = run_once(cfg, 1, layout_seed=lay)
-    b = run_once(cfg, 2, layout_seed=lay)
-    assert not np.array_equal(a.delivery_ticks, b.delivery_ticks)
+def test_every_individual_of_a_generation_meets_the_same_tag_layouts():
+    """Common random numbers (iAnt-Sim): the worlds of a GA generation's tasks share
+    evaluation e's tag layout across individuals, whatever their genome and own seed,
+    and other evaluations or generations get other layouts."""
+    from evolve.loop import generation_tasks
+
+    cfg = load_config("iant-sim", {"duration_s": 60.0})
+    rng = np.random.default_rng(0)
+    genomes = np.array([cfg.rule_set.random(rng) for _ in range(4)])
+    root = np.random.SeedSequence(77)
+
+    def layouts(g):
+        return [[np.column_stack([w.layout.x, w.layout.y]) for w in
+                 (build_world(cfg.with_parameters(gen), o, layout_seed=s)
+                  for s, o in zip(shared, own))]
+                for gen, shared, own in generation_tasks(root, g, genomes, 3)]
+
+    gen1 = layouts(1)  # [individual][evaluation] -> tag cells
+    for e in range(3):
+        for i in range(1, 4):
+            assert np.array_equal(gen1[i][e], gen1[0][e])
+    assert not np.array_equal(gen1[0][0], gen1[0][1])
+    assert not np.array_equal(layouts(2)[0][0], gen1[0][0])
+    outcomes = {run_once(cfg.with_parameters(gen), o, layout_seed=s).delivery_ticks.tobytes()
+                for gen, (s,), (o,) in generation_tasks(root, 1, genomes, 1)}
+    assert len(outcomes) > 1  # same layouts, different runs
+
+
+def test_treatments_of_a_replicate_meet_the_same_tag_layout(cfg):
+    """Replicate i of drone off and drone on (one seed) share their tag layout."""
+    from abm.seeding import child
+
+    root = np.random.SeedSequence(5)
+    on = cfg.with_overrides({"drone.enabled": True})
+    off = cfg.with_overrides({"drone.enabled": False})
+    grids = []
+    for i in range(3):  # replicate i runs from child(root, i), as simulate() does
+        a, b = (build_world(c, child(root, i)) for c in (on, off))
+        assert np.array_equal(a.layout.grid, b.layout.grid)
+        grids.append(a.layout.grid)
+    assert not np.array_equal(grids[0], grids[1])
 
 
 def test_parquet_round_trip_with_provenance(tmp_path, cfg):
