@@ -229,6 +229,30 @@ void HsProtocol::status() {
   io_.println();
 }
 
+/* The command table, in flash: name, the argument count checked before the
+ * handler runs (kAnyArgs: the handler checks), handler. */
+const HsProtocol::Command HsProtocol::kCommands[] PROGMEM = {
+    {"ready", 0, &HsProtocol::cmdReady},
+    {"version", 0, &HsProtocol::cmdVersion},
+    {"status", 0, &HsProtocol::status},
+    {"parameters", kAnyArgs, &HsProtocol::cmdParameters},
+    {"defaults", 0, &HsProtocol::cmdDefaults},
+    {"seed", 1, &HsProtocol::cmdSeed},
+    {"travel", 1, &HsProtocol::cmdTravel},
+    {"search", 0, &HsProtocol::cmdSearch},
+    {"turn", 2, &HsProtocol::cmdTurn},
+    {"lay", 1, &HsProtocol::cmdLay},
+    {"fidelity", 1, &HsProtocol::cmdFidelity},
+    {"follow", 1, &HsProtocol::cmdFollow},
+    {"drive", 1, &HsProtocol::cmdDrive},
+    {"align", 1, &HsProtocol::cmdAlign},
+    {"motors", 3, &HsProtocol::cmdMotors},
+    {"delay", 1, &HsProtocol::cmdDelay},
+    {"compass", 0, &HsProtocol::cmdCompass},
+    {"ultrasound", 0, &HsProtocol::cmdUltrasound},
+    {"mem", 0, &HsProtocol::cmdMem},
+};
+
 void HsProtocol::run() {
   if (garbage_) {
     error(F("bad byte in line"));
@@ -239,121 +263,144 @@ void HsProtocol::run() {
     error(F("too many fields"));
     return;
   }
-  if (is(PSTR("ready"))) {
-    if (wantArgs(0)) io_.println(F("ready"));
-  } else if (is(PSTR("version"))) {
-    if (!wantArgs(0)) return;
-    io_.print(F("version,heteroswarm-iant,"));
-    io_.print(HS_FORMAT_VERSION);
-    io_.print(',');
-    io_.print(board_);
-    io_.print(',');
-    io_.println(link_);
-  } else if (is(PSTR("status"))) {
-    if (wantArgs(0)) status();
-  } else if (is(PSTR("parameters"))) {
-    if (nfields_ == 1)
-      getParameters();
-    else
-      setParameters();
-  } else if (is(PSTR("defaults"))) {
-    if (!wantArgs(0)) return;
-    hs_store_erase();
-    hs_store_defaults(&params_);
-    source_ = HS_SOURCE_DEFAULT;
-    io_.println(F("ok"));
-  } else if (is(PSTR("seed"))) {
-    uint32_t s;
-    if (!wantArgs(1) || !argU32(1, 0xFFFFFFFFUL, &s)) return;
-    hs_decision_seed(&rng_, s);
-    io_.print(F("seed,"));
-    io_.println(s);
-  } else if (is(PSTR("travel"))) {
-    uint8_t inf;
-    if (!wantArgs(1) || !argInformed(1, &inf)) return;
-    replyBool(F("travel"), hs_travel_giveup(&params_, &rng_, inf));
-  } else if (is(PSTR("search"))) {
-    if (wantArgs(0)) replyBool(F("search"), hs_search_giveup(&params_, &rng_));
-  } else if (is(PSTR("turn"))) {
-    uint8_t inf;
-    uint32_t t;
-    if (!wantArgs(2) || !argInformed(1, &inf) || !argU32(2, kMaxT, &t)) return;
-    if (hs_turn_undefined(&params_, inf, t)) {
-      error(F("argument 2: an informed iant13 walk starts at t = 1"));
-      return;
-    }
-    hs_ff d = hs_turn_angle(&params_, &rng_, inf, t);
-    char buf[HS_NUM_FORMAT_MAX + 1];
-    hs_format_ff(d.hi, d.lo, buf);
-    io_.print(F("turn,"));
-    io_.println(buf);
-  } else if (is(PSTR("lay"))) {
-    int8_t n;
-    if (!wantArgs(1) || !argNeighbours(1, &n)) return;
-    replyBool(F("lay"), hs_lay_pheromone(&params_, &rng_, n));
-  } else if (is(PSTR("fidelity"))) {
-    int8_t n;
-    if (!wantArgs(1) || !argNeighbours(1, &n)) return;
-    replyBool(F("fidelity"), hs_site_fidelity(&params_, &rng_, n));
-  } else if (is(PSTR("follow"))) {
-    int8_t n;
-    if (!wantArgs(1) || !argNeighbours(1, &n)) return;
-    replyBool(F("follow"), hs_follow_pheromone(&params_, &rng_, n));
-  } else if (is(PSTR("drive"))) {
-    float cm;
-    if (!wantArgs(1) || !argFloat(1, &cm)) return;
-    if (!(cm >= 0.0f && cm <= 10000.0f)) {
-      argError(io_, 1, F("out of range"));
-      return;
-    }
-    if (hw_.drive(cm))
-      io_.println(F("drive"));
-    else
-      error(F("drive blocked"));
-  } else if (is(PSTR("align"))) {
-    float deg;
-    if (!wantArgs(1) || !argFloat(1, &deg)) return;
-    if (!(deg >= 0.0f && deg <= 360.0f)) {
-      argError(io_, 1, F("out of range"));
-      return;
-    }
-    if (hw_.align(deg))
-      io_.println(F("align"));
-    else
-      error(F("align failed"));
-  } else if (is(PSTR("motors"))) {
-    int32_t rot, fwd;
-    uint32_t ms;
-    if (!wantArgs(3) || !argI32(1, -255, 255, &rot) || !argI32(2, -255, 255, &fwd) ||
-        !argU32(3, kMaxDelayMs, &ms))
-      return;
-    hw_.motors((int)rot, (int)fwd);
-    if (ms) {
-      delay(ms);
-      hw_.stop();
-    }
-  } else if (is(PSTR("delay"))) {
-    uint32_t ms;
-    if (!wantArgs(1) || !argU32(1, kMaxDelayMs, &ms)) return;
-    delay(ms);
-  } else if (is(PSTR("compass"))) {
-    if (!wantArgs(0)) return;
-    float deg;
-    if (hw_.compass(&deg)) {
-      io_.print(F("compass,"));
-      io_.println(deg, 2);
-    } else {
-      error(F("compass not responding"));
-    }
-  } else if (is(PSTR("ultrasound"))) {
-    if (!wantArgs(0)) return;
-    io_.print(F("ultrasound,"));
-    io_.println(hw_.ultrasound(), 2);
-  } else if (is(PSTR("mem"))) {
-    if (!wantArgs(0)) return;
-    io_.print(F("mem,"));
-    io_.println(hs_ram_unused());
-  } else {
-    error(F("unknown command"));
+  for (uint8_t i = 0; i < sizeof kCommands / sizeof kCommands[0]; i++) {
+    if (!is(kCommands[i].name)) continue;
+    Command c;
+    memcpy_P(&c, &kCommands[i], sizeof c);
+    if (c.args == kAnyArgs || wantArgs((uint8_t)c.args)) (this->*c.run)();
+    return;
   }
+  error(F("unknown command"));
+}
+
+void HsProtocol::cmdReady() { io_.println(F("ready")); }
+
+void HsProtocol::cmdVersion() {
+  io_.print(F("version,heteroswarm-iant,"));
+  io_.print(HS_FORMAT_VERSION);
+  io_.print(',');
+  io_.print(board_);
+  io_.print(',');
+  io_.println(link_);
+}
+
+void HsProtocol::cmdParameters() {
+  if (nfields_ == 1)
+    getParameters();
+  else
+    setParameters();
+}
+
+void HsProtocol::cmdDefaults() {
+  hs_store_erase();
+  hs_store_defaults(&params_);
+  source_ = HS_SOURCE_DEFAULT;
+  io_.println(F("ok"));
+}
+
+void HsProtocol::cmdSeed() {
+  uint32_t s;
+  if (!argU32(1, 0xFFFFFFFFUL, &s)) return;
+  hs_decision_seed(&rng_, s);
+  io_.print(F("seed,"));
+  io_.println(s);
+}
+
+void HsProtocol::cmdTravel() {
+  uint8_t inf;
+  if (argInformed(1, &inf)) replyBool(F("travel"), hs_travel_giveup(&params_, &rng_, inf));
+}
+
+void HsProtocol::cmdSearch() { replyBool(F("search"), hs_search_giveup(&params_, &rng_)); }
+
+void HsProtocol::cmdTurn() {
+  uint8_t inf;
+  uint32_t t;
+  if (!argInformed(1, &inf) || !argU32(2, kMaxT, &t)) return;
+  if (hs_turn_undefined(&params_, inf, t)) {
+    error(F("argument 2: an informed iant13 walk starts at t = 1"));
+    return;
+  }
+  hs_ff d = hs_turn_angle(&params_, &rng_, inf, t);
+  char buf[HS_NUM_FORMAT_MAX + 1];
+  hs_format_ff(d.hi, d.lo, buf);
+  io_.print(F("turn,"));
+  io_.println(buf);
+}
+
+void HsProtocol::cmdLay() {
+  int8_t n;
+  if (argNeighbours(1, &n)) replyBool(F("lay"), hs_lay_pheromone(&params_, &rng_, n));
+}
+
+void HsProtocol::cmdFidelity() {
+  int8_t n;
+  if (argNeighbours(1, &n)) replyBool(F("fidelity"), hs_site_fidelity(&params_, &rng_, n));
+}
+
+void HsProtocol::cmdFollow() {
+  int8_t n;
+  if (argNeighbours(1, &n)) replyBool(F("follow"), hs_follow_pheromone(&params_, &rng_, n));
+}
+
+void HsProtocol::cmdDrive() {
+  float cm;
+  if (!argFloat(1, &cm)) return;
+  if (!(cm >= 0.0f && cm <= 10000.0f)) {
+    argError(io_, 1, F("out of range"));
+    return;
+  }
+  if (hw_.drive(cm))
+    io_.println(F("drive"));
+  else
+    error(F("drive blocked"));
+}
+
+void HsProtocol::cmdAlign() {
+  float deg;
+  if (!argFloat(1, &deg)) return;
+  if (!(deg >= 0.0f && deg <= 360.0f)) {
+    argError(io_, 1, F("out of range"));
+    return;
+  }
+  if (hw_.align(deg))
+    io_.println(F("align"));
+  else
+    error(F("align failed"));
+}
+
+void HsProtocol::cmdMotors() {
+  int32_t rot, fwd;
+  uint32_t ms;
+  if (!argI32(1, -255, 255, &rot) || !argI32(2, -255, 255, &fwd) || !argU32(3, kMaxDelayMs, &ms)) return;
+  hw_.motors((int)rot, (int)fwd);
+  if (ms) {
+    delay(ms);
+    hw_.stop();
+  }
+}
+
+void HsProtocol::cmdDelay() {
+  uint32_t ms;
+  if (argU32(1, kMaxDelayMs, &ms)) delay(ms);
+}
+
+void HsProtocol::cmdCompass() {
+  float deg;
+  if (hw_.compass(&deg)) {
+    io_.print(F("compass,"));
+    io_.println(deg, 2);
+  } else {
+    error(F("compass not responding"));
+  }
+}
+
+void HsProtocol::cmdUltrasound() {
+  io_.print(F("ultrasound,"));
+  io_.println(hw_.ultrasound(), 2);
+}
+
+void HsProtocol::cmdMem() {
+  io_.print(F("mem,"));
+  io_.println(hs_ram_unused());
 }

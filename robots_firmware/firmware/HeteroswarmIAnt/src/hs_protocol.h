@@ -42,12 +42,21 @@ class HsProtocol {
   uint8_t source_ = 0;
   hs_pcg32_t rng_;
 
+  /* One command: its name, the argument count wantArgs checks before the
+   * handler runs (kAnyArgs: the handler checks), and the handler. */
+  static const int8_t kAnyArgs = -1;
+  struct Command {
+    char name[11]; /* the longest names, "parameters", "ultrasound", fit */
+    int8_t args;
+    void (HsProtocol::*run)();
+  };
+  static const Command kCommands[];
+
   void run();
   void split();
   bool is(const char *name_P) const;
   bool wantArgs(uint8_t n);
   void error(const __FlashStringHelper *reason);
-  void reply(const __FlashStringHelper *name, const char *value);
   void replyBool(const __FlashStringHelper *name, uint8_t v);
   void printFloat(float f);
   bool argInformed(uint8_t i, uint8_t *out);
@@ -58,6 +67,24 @@ class HsProtocol {
   void setParameters();
   void getParameters();
   void status();
+  void cmdReady();
+  void cmdVersion();
+  void cmdParameters();
+  void cmdDefaults();
+  void cmdSeed();
+  void cmdTravel();
+  void cmdSearch();
+  void cmdTurn();
+  void cmdLay();
+  void cmdFidelity();
+  void cmdFollow();
+  void cmdDrive();
+  void cmdAlign();
+  void cmdMotors();
+  void cmdDelay();
+  void cmdCompass();
+  void cmdUltrasound();
+  void cmdMem();
 };
 
 #endif /* HS_PROTOCOL_H */
