@@ -21,6 +21,9 @@ from typing import Any
 
 __all__ = [
     "PROVENANCE_PACKAGES",
+    "TABLE_SUFFIXES",
+    "check_table_path",
+    "write_table",
     "atomic_path",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -106,17 +109,19 @@ def git_commit() -> str | None:
 
 def provenance(config, seed: int, **extra: Any) -> dict[str, Any]:
     """What produced a result: the config (any world's: it has ``config_hash()``,
-    ``to_toml()`` and ``source``), the root seed, versions and the git commit."""
-    return {
+    ``to_toml()`` and ``source``; and ``parameter_sources`` if it records where
+    its parameters came from), the root seed, versions and the git commit."""
+    out = {
         "seed": seed,
         "config_hash": config.config_hash(),
         "config_toml": config.to_toml(),
         "source": config.source,
-        "python": platform.python_version(),
-        "versions": package_versions(),
-        "git_commit": git_commit(),
-        **extra,
     }
+    sources = getattr(config, "parameter_sources", None)
+    if sources:
+        out["parameter_sources"] = dict(sources)
+    return {**out, "python": platform.python_version(), "versions": package_versions(),
+            "git_commit": git_commit(), **extra}
 
 
 # --------------------------------------------------------------- Parquet --
@@ -135,8 +140,56 @@ def write_parquet(df, path: str | Path, meta: dict | None = None) -> None:
 
 
 def read_metadata(path: str | Path) -> dict:
-    """The heteroswarm metadata stored in a Parquet file by :func:`write_parquet`."""
+    """The heteroswarm metadata of a Parquet file (:func:`write_parquet`) or of a CSV
+    written by :func:`write_table` (its ``# heteroswarm:`` first line)."""
+    if Path(path).suffix.lower() == ".csv":
+        with open(path) as fh:
+            first = fh.readline()
+        prefix = "# heteroswarm: "
+        return json.loads(first[len(prefix):]) if first.startswith(prefix) else {}
     import pyarrow.parquet as pq
 
     md = pq.read_schema(path).metadata or {}
     return json.loads(md.get(METADATA_KEY, b"{}"))
+
+
+# ---------------------------------------------------------- tables by name --
+#: File types a table can be written as, by suffix.
+TABLE_SUFFIXES = (".parquet", ".csv")
+
+
+def check_table_path(path: str | Path, option: str = "out") -> Path:
+    """``path`` if a table can be written there: a ``.parquet`` or ``.csv`` name whose
+    directory exists; else a one-line ConfigError naming ``option``."""
+    from abm.errors import ConfigError
+
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"--{option} {path} is a directory; give a file name ending in "
+                          + " or ".join(TABLE_SUFFIXES))
+    if p.suffix.lower() not in TABLE_SUFFIXES:
+        raise ConfigError(f"--{option} {path}: unknown file type {p.suffix or '(none)'!r}; "
+                          "expected " + " or ".join(TABLE_SUFFIXES))
+    parent = p.parent
+    if not parent.is_dir():
+        raise ConfigError(f"--{option} {path}: directory {str(parent)!r} does not exist")
+    return p
+
+
+def write_table(df, path: str | Path, meta: dict | None = None) -> None:
+    """Write a DataFrame atomically as Parquet or CSV, chosen by the suffix.
+
+    Parquet keeps ``meta`` as JSON metadata; CSV carries it on a first line
+    ``# heteroswarm: {json}`` (``pandas.read_csv(path, comment="#")`` skips it)
+    and writes list columns as ``;``-separated values.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".csv":
+        out = df.copy()
+        for col in out.columns:
+            if out[col].map(lambda v: isinstance(v, (list, tuple))).any():
+                out[col] = out[col].map(lambda v: ";".join(repr(float(x)) for x in v))
+        head = "" if meta is None else f"# heteroswarm: {json.dumps(meta)}\n"
+        atomic_write_text(p, head + out.to_csv(index=False, lineterminator="\n"))
+    else:
+        write_parquet(df, p, meta)

@@ -25,8 +25,10 @@ WORLDS: dict[str, str] = {
 
 
 def world_of_file(preset_or_path: str | Path) -> str:
-    """The world a preset or TOML file describes (ConfigError for an unknown one)."""
-    path = find_config(preset_or_path)
+    """The world a preset, TOML file or GA run directory (its ``config.toml``)
+    describes (ConfigError for an unknown one)."""
+    run_config = Path(preset_or_path) / "config.toml"
+    path = run_config if run_config.is_file() else find_config(preset_or_path)
     world = world_of(read_toml(path))
     if world not in WORLDS:
         raise ConfigError(f"{path}: world = {world!r} is not allowed; expected one of "
@@ -37,6 +39,7 @@ def world_of_file(preset_or_path: str | Path) -> str:
 def load(preset_or_path: str | Path,
          overrides: Mapping[str, Any] | Iterable[str] | None = None,
          params_file: str | Path | None = None):
-    """Load a preset or TOML file of any world, with overrides and a parameter file."""
+    """Load a preset, TOML file or GA run directory of any world, with overrides and a
+    parameter file (a run directory stands for its world with its best parameters)."""
     module = importlib.import_module(WORLDS[world_of_file(preset_or_path)])
     return module.load_config(preset_or_path, overrides, params_file)

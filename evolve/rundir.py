@@ -87,6 +87,12 @@ BEST_JSON = "best.json"
 FILES = (CONFIG, GA, CHECKPOINT, GENERATIONS, TIMINGS, EVALUATIONS, BEST_CSV, MEAN_CSV, POST,
          BEST_JSON)
 
+#: First lines of config.toml: it is the world the run started from, not its result.
+CONFIG_HEADER = ("# The STARTING world config of a heteroswarm evolve run (config_hash = {hash}):\n"
+                 "# its [parameters] are the starting values, not the evolved ones. The evolved\n"
+                 "# parameters are in best.json; `heteroswarm simulate RUN_DIR` runs this world\n"
+                 "# with them.\n")
+
 #: Columns of timings.parquet (besides ``generation``), seconds or rates.
 TIMING_COLUMNS = ("wall_s", "eval_s", "loop_s", "write_s", "evals_per_s", "overhead_fraction")
 
@@ -215,9 +221,8 @@ class RunDirectory:
         self.path.mkdir(parents=True, exist_ok=True)
         config = getattr(objective, "config", None)
         if config is not None:
-            atomic_write_text(self.file(CONFIG),
-                              f"# resolved world config of a heteroswarm evolve run "
-                              f"(config_hash = {config.config_hash()})\n" + config.to_toml())
+            atomic_write_text(self.file(CONFIG), CONFIG_HEADER.format(
+                hash=config.config_hash()) + config.to_toml())
         self._write_ga(ga, state)
         self._write_checkpoint(state)
 

@@ -10,6 +10,8 @@ file is written; Ctrl-C ends in status 130.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 
 from abm.errors import ConfigError
@@ -19,6 +21,7 @@ __all__ = [
     "Parser",
     "add_world_args",
     "jobs",
+    "json_line",
     "positive_int",
     "run_parser",
     "seed",
@@ -99,3 +102,15 @@ def run_parser(parser: argparse.ArgumentParser, argv=None, func=None) -> int:
     except KeyboardInterrupt:
         print("heteroswarm: interrupted", file=sys.stderr)
         return 130
+
+
+def json_line(doc) -> str:
+    """``doc`` as strict JSON on one line: NaN (a standard error of one replicate) is null."""
+    def clean(x):
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return None if isinstance(x, float) and not math.isfinite(x) else x
+
+    return json.dumps(clean(doc), allow_nan=False)

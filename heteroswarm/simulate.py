@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
 
-from abm.errors import ConfigError
-from heteroswarm.args import add_world_args, jobs, positive_int, seed
+from heteroswarm.args import add_world_args, jobs, json_line, positive_int, seed
 
 
 def register(sub) -> argparse.ArgumentParser:
@@ -20,8 +17,9 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
     p.add_argument("--jobs", type=jobs, default=1, metavar="J",
                    help="worker processes, -1 for all cores (default 1)")
-    p.add_argument("--out", metavar="FILE.parquet", help="write one row per replicate")
-    p.add_argument("--trace", metavar="FILE.parquet",
+    p.add_argument("--out", metavar="FILE.parquet|FILE.csv",
+                   help="write one row per replicate (Parquet or CSV, by the name)")
+    p.add_argument("--trace", metavar="FILE.parquet|FILE.csv",
                    help="write every robot's and the drone's position and state per tick")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -39,23 +37,22 @@ def load(args):
 
 def run(args) -> int:
     from abm.foraging.simulate import simulate
-    from abm.io import provenance, write_parquet
+    from abm.io import check_table_path, provenance, write_table
 
     cfg = load(args)
     for opt in ("out", "trace"):
-        path = getattr(args, opt)
-        if path is not None and Path(path).is_dir():
-            raise ConfigError(f"--{opt} {path} is a directory; give a file name")
+        if getattr(args, opt) is not None:
+            check_table_path(getattr(args, opt), opt)
     result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
                       trace=args.trace is not None, progress=args.progress)
     meta = provenance(cfg, result.seed)
     if args.out:
-        write_parquet(result.runs, args.out, meta)
+        write_table(result.runs, args.out, meta)
     if args.trace:
-        write_parquet(result.trace, args.trace, meta)
+        write_table(result.trace, args.trace, meta)
     summary = result.summary()
     if args.json:
-        print(json.dumps({"config": cfg["name"], "config_hash": cfg.config_hash(),
+        print(json_line({"config": cfg["name"], "config_hash": cfg.config_hash(),
                           "controller": cfg["controller"], "drone": cfg["drone.enabled"],
                           "seed": result.seed, "tags_total": cfg["tags.count"], **summary,
                           "out": args.out, "trace": args.trace}))
@@ -73,10 +70,15 @@ def format_summary(cfg, summary: dict, seed: int) -> str:
     layout = cfg["tags.layout"]
     if layout == "clusters":
         layout = "clusters " + "+".join(str(c) for c in cfg["tags.clusters"])
+    n = summary["replicates"]
     head = (f"{cfg['name']} [{cfg.config_hash()}]: {cfg['controller']}, {cfg['robots.count']} "
             f"robots, {cfg['tags.count']} tags ({layout}), drone "
-            f"{'on' if cfg['drone.enabled'] else 'off'}; {summary['replicates']} replicates, "
+            f"{'on' if cfg['drone.enabled'] else 'off'}; {n} replicate{'s' if n != 1 else ''}, "
             f"seed {seed}")
+
+    def value(m):  # one replicate has no standard error
+        return f"{m['mean']:8.2f}" + (f" ± {m['se']:.2f}" if n > 1 else "")
+
     tc, th = summary["tags_collected"], summary["tags_per_hour"]
-    return (f"{head}\n  tags collected  {tc['mean']:8.2f} ± {tc['se']:.2f}\n"
-            f"  tags per hour   {th['mean']:8.2f} ± {th['se']:.2f}")
+    return f"{head}\n  tags collected  {value(tc)}\n  tags per hour   {value(th)}"
+

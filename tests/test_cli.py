@@ -99,3 +99,43 @@ def test_export_prints_the_serial_line_and_refuses_bad_formats(tmp_path, cli_env
     out = tmp_path / "p.h"
     bad = run_cli(["export", str(params), "--format", "xml", "--out", str(out)], cli_env, tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and not out.exists()
+
+
+def test_out_and_trace_are_csv_or_parquet_by_their_name(tmp_path, cli_env):
+    from abm.io import read_metadata
+
+    p = run_cli(["simulate", "testbed", "--set", "duration_s=120", "--replicates", "2",
+                 "--out", str(tmp_path / "r.csv"), "--trace", str(tmp_path / "t.parquet")],
+                cli_env, tmp_path)
+    assert p.returncode == 0, p.stderr
+    with open(tmp_path / "r.csv") as fh:
+        assert fh.readline().startswith("# heteroswarm: ")
+    runs = pd.read_csv(tmp_path / "r.csv", comment="#")
+    assert len(runs) == 2 and "tags_collected" in runs.columns
+    assert read_metadata(tmp_path / "r.csv")["seed"] == 0
+    # the Parquet trace and the CSV runs agree on what was delivered
+    times = [[float(x) for x in str(v).split(";")] if isinstance(v, str) else []
+             for v in runs.delivery_times_s]
+    assert [len(t) for t in times] == runs.tags_collected.tolist()
+    assert pd.read_parquet(tmp_path / "t.parquet").replicate.nunique() == 2
+
+
+@pytest.mark.parametrize("out, message", [
+    ("r.txt", "--out r.txt: unknown file type '.txt'; expected .parquet or .csv"),
+    ("nowhere/r.parquet", "--out nowhere/r.parquet: directory 'nowhere' does not exist"),
+])
+def test_out_with_another_name_or_a_missing_directory_is_refused(out, message, tmp_path, cli_env):
+    p = run_cli(["simulate", "testbed", "--replicates", "1", "--out", out], cli_env, tmp_path)
+    assert p.returncode == 2 and message in p.stderr and p.stderr.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_one_replicate_prints_its_value_without_a_standard_error(tmp_path, cli_env):
+    p = run_cli(["simulate", "testbed", "--set", "duration_s=120", "--replicates", "1"],
+                cli_env, tmp_path)
+    assert p.returncode == 0 and "1 replicate," in p.stdout and "±" not in p.stdout
+    assert "nan" not in p.stdout.lower()
+    j = run_cli(["simulate", "testbed", "--set", "duration_s=120", "--replicates", "1",
+                 "--json"], cli_env, tmp_path)
+    doc = json.loads(j.stdout)  # strict JSON
+    assert doc["replicates"] == 1 and doc["tags_collected"]["se"] is None

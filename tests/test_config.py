@@ -149,7 +149,10 @@ def test_params_file_sets_the_controller(tmp_path):
 @pytest.mark.parametrize("name,text,message", [
     ("a.json", "{not json", "cannot parse"),
     ("b.json", "[1, 2]", "expected a JSON object"),
-    ("c.json", '{"walkDropRate": 0.1}', "not a parameter set of any rule set; closest is iant13, missing"),
+    ("c.json", '{"walkDropRate": 0.1}', "missing iant13 parameters: decayRate, searchGiveupRate"),
+    ("h.json", '{"walkDropRate": 0.1, "flyRate": 2}', "not a parameter set of any rule set; closest is iant13, unknown flyRate"),
+    ("i.json", '{"controller": "cpfa7", "walkDropRate": 0.1}', "unknown cpfa7 parameters: walkDropRate"),
+    ("j.json", '{"controller": "cpfa9"}', "controller = 'cpfa9' is not a rule set"),
     ("d.csv", "walkDropRate\n", "at least one row"),
     ("e.csv", "a,b\n1\n", "last row has 1 fields"),
     ("f.yaml", "x: 1", "unknown parameter file type"),
@@ -159,6 +162,45 @@ def test_malformed_parameter_files(tmp_path, name, text, message):
     (tmp_path / name).write_text(text)
     with pytest.raises(ConfigError, match=message):
         load_parameter_file(tmp_path / name)
+
+
+def test_a_partial_parameter_file_keeps_the_configs_other_values_and_says_so(tmp_path):
+    """{"decayRate": 0.01} overrides one parameter; the preset's and the defaults' stay,
+    and the config records where each came from."""
+    (tmp_path / "p.json").write_text('{"decayRate": 0.01}')
+    (tmp_path / "w.toml").write_text("[parameters]\nwalkDropRate = 0.3\n")
+    cfg = load_config(tmp_path / "w.toml", ["parameters.dirTimePow=0.5"],
+                      params_file=tmp_path / "p.json")
+    p = cfg.parameter_dict
+    assert p["decayRate"] == 0.01 and p["walkDropRate"] == 0.3 and p["dirTimePow"] == 0.5
+    assert p["dirDevConst"] == IANT13.params[IANT13.index("dirDevConst")].default
+    src = cfg.parameter_sources
+    assert src["decayRate"] == str(tmp_path / "p.json")
+    assert src["walkDropRate"] == str(tmp_path / "w.toml")
+    assert src["dirTimePow"] == "--set" and src["dirDevConst"] == "default"
+    from abm.io import provenance
+
+    assert provenance(cfg, 0)["parameter_sources"] == dict(src)
+
+
+def test_a_flat_json_may_name_its_rule_set(tmp_path):
+    (tmp_path / "c.json").write_text('{"controller": "cpfa7", "siteFidelityRate": 2.5}')
+    cfg = load_config("testbed", params_file=tmp_path / "c.json")
+    assert cfg["controller"] == "cpfa7" and cfg.parameter_dict["siteFidelityRate"] == 2.5
+    # the testbed's iant13 values mean nothing to cpfa7: the rest are cpfa7's defaults
+    assert cfg.parameter_dict["pheromoneLayingRate"] == CPFA7.defaults()[CPFA7.index("pheromoneLayingRate")]
+
+
+def test_with_parameters_takes_a_mapping_or_a_full_vector_and_says_what_it_wants(testbed):
+    cfg = testbed.with_parameters({"walkDropRate": 0.5})
+    assert cfg.parameter_dict["walkDropRate"] == 0.5
+    assert cfg.parameter_dict["decayRate"] == testbed.parameter_dict["decayRate"]
+    with pytest.raises(ConfigError, match="unknown parameter parameters.walkdrop"):
+        testbed.with_parameters({"walkdrop": 0.5})
+    with pytest.raises(ConfigError, match="expected 13 values for iant13"):
+        testbed.with_parameters([0.1, 0.2])
+    with pytest.raises(ConfigError, match="13 numbers in schema order"):
+        testbed.with_parameters(0.5)
 
 
 def test_parameter_file_values_are_bounds_checked(tmp_path):

@@ -223,3 +223,15 @@ def test_help_lists_every_option(capsys):
                 "--backend", "--scheduler", "--seed", "--out", "--resume"):
         assert opt in text
     assert os.linesep in text
+
+
+def test_simulate_takes_a_run_directory_and_runs_its_world_with_the_evolved_parameters(
+        small_run, capsys):
+    from abm.foraging.config import load_config
+
+    assert cli_main(["simulate", str(small_run), "--replicates", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    _, best = load_parameter_file(small_run)
+    start = load_config(small_run / "config.toml")
+    assert doc["config_hash"] == start.with_parameters(best).config_hash()
+    assert doc["config_hash"] != start.config_hash()

@@ -34,9 +34,29 @@ def test_a_finished_run_has_every_file(run):
     assert sorted(p.name for p in d.iterdir()) == sorted(FILES)
 
 
-def test_config_toml_reloads_to_the_same_world(run):
+def test_config_toml_reloads_to_the_same_world_and_says_it_holds_the_start(run):
     d, obj, _ = run
     assert load_config(d / "config.toml").config_hash() == obj.config.config_hash()
+    first = (d / "config.toml").read_text().splitlines()[0]
+    assert "STARTING world config" in first
+
+
+def test_the_run_directory_stands_for_its_world_with_the_evolved_parameters(run, tmp_path):
+    d, obj, res = run
+    cfg = load_config(d)
+    assert np.array_equal(cfg.parameters, res.best_genome)
+    assert cfg.config_hash() == obj.config.with_parameters(res.best_genome).config_hash()
+    assert set(cfg.parameter_sources.values()) == {str(d)}
+    from abm.worlds import load
+
+    assert load(d).config_hash() == cfg.config_hash()
+    import shutil
+
+    unfinished = tmp_path / "u"
+    shutil.copytree(d, unfinished)
+    (unfinished / "best.json").unlink()
+    with pytest.raises(ConfigError, match="has not finished"):
+        load_config(unfinished)
 
 
 def test_parameter_csvs_have_iant_sims_columns_and_one_row_per_generation(run):

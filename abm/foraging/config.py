@@ -16,7 +16,7 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -108,11 +108,19 @@ FIELD_BY_KEY: dict[str, Field] = SCHEMA.by_key
 # ------------------------------------------------------------- the config --
 @dataclass(frozen=True)
 class Config:
-    """A validated world config: field values plus the controller's parameters."""
+    """A validated foraging-world config.
+
+    ``values`` maps every field's dotted key to its value (``cfg["robots.count"]``
+    reads one); ``parameters`` is the controller's parameter vector in schema
+    order (``parameter_dict`` gives it by name); ``parameter_sources`` says
+    where each parameter came from (``default``, a file, ``--set``), and is
+    recorded in every output's provenance.
+    """
 
     values: Mapping[str, Any]
     parameters: np.ndarray
     source: str = "<defaults>"
+    parameter_sources: Mapping[str, str] = field(default_factory=dict, compare=False)
     #: The world this config belongs to (``abm.worlds``).
     world: ClassVar[str] = WORLD
 
@@ -145,21 +153,40 @@ class Config:
         d.pop("world", None)
         return content_hash(d)
 
-    def with_overrides(self, overrides: Mapping[str, Any]) -> "Config":
-        """A new validated config with dotted-key overrides applied."""
+    def with_overrides(self, overrides: Mapping[str, Any] | Iterable[str]) -> "Config":
+        """A new validated config with dotted-key overrides applied (a mapping, or
+        ``"key=value"`` strings as ``--set`` takes them)."""
+        overrides = as_overrides(overrides)
         raw = self.to_dict()
+        sources = dict(self.parameter_sources)
         if overrides.get("controller", self.values["controller"]) != self.values["controller"]:
             del raw["parameters"]  # the old rule set's values mean nothing to the new one
+            sources = {}
         if self.values["tags.layout"] == "clusters":
             del raw["tags"]["count"]  # derived from tags.clusters, not given
         for key, val in overrides.items():
             SCHEMA.apply_override(raw, key, val)
-        return resolve(raw, source=self.source)
+            if key.startswith("parameters."):
+                sources[key.split(".", 1)[1]] = "override"
+        return resolve(raw, source=self.source, parameter_sources=sources)
 
-    def with_parameters(self, vec) -> "Config":
-        """The same world with another parameter vector (validated)."""
-        arr = self.rule_set.validate_vector(vec, "parameters.")
-        return Config(values=self.values, parameters=arr.copy(), source=self.source)
+    def with_parameters(self, parameters) -> "Config":
+        """The same world with other controller parameters: a full vector in schema
+        order, or a mapping of some names to values (the rest are kept). Validated."""
+        rs = self.rule_set
+        if isinstance(parameters, Mapping):
+            arr = rs.vector({**self.parameter_dict, **parameters}, "parameters.")
+            changed = set(parameters)
+        elif isinstance(parameters, (str, bytes)) or not hasattr(parameters, "__len__"):
+            raise ConfigError(f"parameters must be {rs.size} numbers in schema order "
+                              f"({', '.join(rs.names)}) or a mapping of names to values; "
+                              f"got {type(parameters).__name__}")
+        else:
+            arr = rs.validate_vector(parameters, "parameters.").copy()
+            changed = set(rs.names)
+        sources = {**self.parameter_sources, **{n: "with_parameters" for n in changed}}
+        return Config(values=self.values, parameters=arr, source=self.source,
+                      parameter_sources=sources)
 
 
 # ---------------------------------------------------------------- loading --
@@ -168,11 +195,26 @@ def load_config(
     overrides: Mapping[str, Any] | Iterable[str] | None = None,
     params_file: str | Path | None = None,
 ) -> Config:
-    """Load a preset or TOML file, apply a parameter file and overrides, validate.
+    """Load a preset, TOML file or GA run directory; apply a parameter file and
+    overrides; validate.
 
-    ``overrides`` is a mapping of dotted keys to values, or an iterable of
-    ``"key=value"`` strings as given to ``--set`` (values parsed as TOML).
+    A run directory (``config.toml`` and ``best.json`` from ``heteroswarm
+    evolve``) stands for its world with its best parameters. ``overrides`` is
+    a mapping of dotted keys to values, or an iterable of ``"key=value"``
+    strings as given to ``--set`` (values parsed as TOML). ``params_file``
+    may hold all or some parameters (:func:`read_parameter_file`); the others
+    keep the config's values. Each parameter's origin is recorded in
+    :attr:`Config.parameter_sources`.
     """
+    if preset_or_path is not None and _is_run_directory(preset_or_path):
+        run = Path(preset_or_path)
+        if params_file is None:
+            if not (run / "best.json").is_file():
+                raise ConfigError(f"{run} is a GA run that has not finished (no best.json "
+                                  "yet); finish it with heteroswarm evolve --resume, or give "
+                                  "its config.toml to use the starting parameters")
+            params_file = run
+        preset_or_path = run / "config.toml"
     if preset_or_path is None:
         raw: dict[str, Any] = {}
         source = "<defaults>"
@@ -184,27 +226,42 @@ def load_config(
             raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a "
                               f"{WORLD} world")
     overrides = as_overrides(overrides)
+    table = raw.get("parameters", {})
+    sources = {name: source for name in (table if isinstance(table, Mapping) else ())}
     if params_file is not None:
-        rs, vec = load_parameter_file(params_file)
+        rs, values = read_parameter_file(params_file)
         if "controller" in overrides and overrides["controller"] != rs.name:
             raise ConfigError(
                 f"controller = {overrides['controller']!r} but {params_file} holds "
                 f"{rs.name} parameters"
             )
+        if raw.get("controller", FIELD_BY_KEY["controller"].default) != rs.name:
+            table, sources = {}, {}  # the config's values belong to another rule set
         raw["controller"] = rs.name
-        raw["parameters"] = rs.as_dict(vec)
+        raw["parameters"] = {**table, **values}
+        sources.update({name: str(params_file) for name in values})
     for key, val in overrides.items():
         SCHEMA.apply_override(raw, key, val)
-    return resolve(raw, source=source)
+        if key.startswith("parameters."):
+            sources[key.split(".", 1)[1]] = "--set"
+    return resolve(raw, source=source, parameter_sources=sources)
 
 
-def resolve(raw: Mapping[str, Any], source: str = "<dict>") -> Config:
+def _is_run_directory(p) -> bool:
+    p = Path(p)
+    return p.is_dir() and (p / "config.toml").is_file() and (p / "ga.toml").is_file()
+
+
+def resolve(raw: Mapping[str, Any], source: str = "<dict>",
+            parameter_sources: Mapping[str, str] | None = None) -> Config:
     """Validate a nested dict (TOML layout) into a Config."""
     values, given = SCHEMA.check(raw)
     _check_consistency(values, given)
     rs = rule_set(values["controller"])
     vec = rs.vector(SCHEMA.table(raw, "parameters"), "parameters.")
-    return Config(values=values, parameters=vec, source=source)
+    known = dict(parameter_sources or {})
+    sources = {n: known.get(n, "default") for n in rs.names}
+    return Config(values=values, parameters=vec, source=source, parameter_sources=sources)
 
 
 def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
@@ -247,23 +304,27 @@ def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
 
 
 # -------------------------------------------------------- parameter files --
-def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
-    """Read controller parameters from a file; return (rule set, vector).
+def read_parameter_file(path: str | Path) -> tuple[RuleSet, dict[str, float]]:
+    """Read controller parameters from a file; return (rule set, {name: value}).
 
-    Accepted: ``.json`` (a flat {name: value} object, or one with
-    ``controller`` and ``parameters`` keys such as a run's ``best.json``),
+    The file may hold all of a rule set's parameters or only some. Accepted:
+    ``.json`` (a flat {name: value} object, optionally with a ``controller``
+    key naming its rule set, or one with ``controller`` and ``parameters``
+    keys such as a run's ``best.json``), a run directory (its ``best.json``),
     ``.csv`` (iAnt-Sim's bestParameters.csv layout: a header of parameter
     names, extra columns such as ``tagsCollected`` or ``fitness`` ignored;
     the last row is used) and ``.toml`` (a ``[parameters]`` table and an
     optional ``controller``). The rule set is taken from ``controller`` or
-    recognised from the names. Raises ConfigError for anything malformed.
+    recognised from the names; every value is checked against its bounds.
+    Raises ConfigError for anything malformed or unknown.
     """
     path = Path(path)
     if path.is_dir():
         if (path / "best.json").is_file():
             path = path / "best.json"
         else:
-            raise ConfigError(f"{path} is a directory without best.json (not a run directory)")
+            raise ConfigError(f"{path} is a directory without best.json (not a finished run "
+                              "directory)")
     if not path.is_file():
         raise ConfigError(f"parameter file {str(path)!r} does not exist")
     suffix = path.suffix.lower()
@@ -275,12 +336,12 @@ def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
             raise ConfigError(f"cannot parse {path}: {exc}") from None
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: expected a JSON object of parameter names to values")
+        controller = data.get("controller")
         if "parameters" in data:
-            controller = data.get("controller")
             data = data["parameters"]
             if not isinstance(data, dict):
                 raise ConfigError(f"{path}: 'parameters' must be an object of name: value")
-        values = data
+        values = {k: v for k, v in data.items() if k != "controller"}
     elif suffix == ".toml":
         data = read_toml(path)
         controller = data.get("controller")
@@ -292,14 +353,25 @@ def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
     else:
         raise ConfigError(f"{path}: unknown parameter file type {suffix!r}; use .json, .csv or .toml")
     rs = _rule_set_for(values, controller, path)
+    extra = [k for k in values if k not in rs.names]
+    if extra:
+        raise ConfigError(f"{path}: unknown {rs.name} parameters: {', '.join(extra)}; known: "
+                          + ", ".join(rs.names))
+    if not values:
+        raise ConfigError(f"{path}: holds no parameters")
+    vec = rs.vector(values, "")
+    return rs, {n: float(vec[rs.index(n)]) for n in values}
+
+
+def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
+    """A complete parameter set from a file (what a robot or an exporter needs):
+    (rule set, vector in schema order). As :func:`read_parameter_file`, but
+    every parameter of the rule set must be given."""
+    rs, values = read_parameter_file(path)
     missing = [n for n in rs.names if n not in values]
     if missing:
         raise ConfigError(f"{path}: missing {rs.name} parameters: {', '.join(missing)}")
-    extra = [k for k in values if k not in rs.names]
-    if extra:
-        raise ConfigError(f"{path}: unknown {rs.name} parameters: {', '.join(extra)}")
-    vec = rs.vector(values, "")
-    return rs, vec
+    return rs, rs.vector(values, "")
 
 
 _CSV_IGNORED = {"tagsCollected", "fitness", "generation"}
@@ -334,13 +406,11 @@ def _rule_set_for(values: Mapping[str, Any], controller: Any, path: Path) -> Rul
         return rule_set(controller)
     names = set(values)
     for rs in RULE_SETS.values():
-        if names == set(rs.names):
+        if names and names <= set(rs.names):
             return rs
     best = max(RULE_SETS.values(), key=lambda rs: len(names & set(rs.names)))
-    missing = [n for n in best.names if n not in names]
     extra = sorted(names - set(best.names))
     raise ConfigError(
-        f"{path}: not a parameter set of any rule set; closest is {best.name}"
-        + (f", missing {', '.join(missing)}" if missing else "")
-        + (f", unknown {', '.join(extra)}" if extra else "")
+        f"{path}: not a parameter set of any rule set; closest is {best.name}, unknown "
+        f"{', '.join(extra)} (its parameters: {', '.join(best.names)})"
     )
