@@ -7,6 +7,7 @@ before the clock starts); one core, no trace. Run with ``make bench``.
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -20,17 +21,50 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+import numba as nb  # noqa: E402
+
 from abm.foraging.config import load_config  # noqa: E402
 from abm.foraging.kernels.foraging import run_foraging  # noqa: E402
 from abm.foraging.reference import run_reference  # noqa: E402
 from abm.foraging.simulate import warm_kernels  # noqa: E402
 from abm.foraging.world import build_world  # noqa: E402
+from abm.rng import normal, stream_from_seedseq, streams_array  # noqa: E402
 
+#: The targets the README documents (speed on iant-sim; flat cost as tags grow).
 TARGETS = {
     "iant_sim_robot_ticks_per_s": 5e6,
-    "reference_speedup": 200.0,
     "tag_scaling_max_over_min": 1.5,
 }
+
+
+@nb.njit(cache=True)
+def _floor_walk(x, y, heading, grid, st, ticks):
+    """The least a searching robot does per tick: a correlated-random-walk turn (a
+    Box-Muller normal, two PCG32 draws), the heading's cosine and sine, a step to the
+    rounded cell (clipped to the arena) and a look at the grid there."""
+    h, w = grid.shape
+    seen = 0
+    for _ in range(ticks):
+        for r in range(x.size):
+            heading[r] += 0.5 * normal(st, 0)
+            x[r] = min(max(int(math.floor(x[r] + math.cos(heading[r]) + 0.5)), 0), w - 1)
+            y[r] = min(max(int(math.floor(y[r] + math.sin(heading[r]) + 0.5)), 0), h - 1)
+            seen += grid[y[r], x[r]] >= 0
+    return seen
+
+
+def floor_robot_ticks_per_s(cfg) -> float:
+    """Robot-ticks per second of :func:`_floor_walk` on ``cfg``'s world (median of 5)."""
+    w = build_world(cfg, 0)
+    ticks, n = w.settings.ticks, cfg["robots.count"]
+    out = []
+    for seed in range(6):
+        x, y = w.rs[:, 0].copy(), w.rs[:, 1].copy()
+        st = streams_array([stream_from_seedseq(np.random.SeedSequence(seed))])
+        t = time.perf_counter()
+        _floor_walk(x, y, np.zeros(n), w.grid, st, ticks)
+        out.append(time.perf_counter() - t)
+    return ticks * n / float(np.median(out[1:]))  # the first call compiles
 
 
 def kernel_seconds(cfg, seeds) -> list[float]:
@@ -98,7 +132,7 @@ def run() -> dict:
         "testbed_robot_ticks_per_s": throughput(testbed),
         "iant_sim_robot_ticks_per_s": throughput(iant),
         "cpfa_argos_robot_ticks_per_s": throughput(load_config("cpfa-argos")),
-        "reference_testbed": reference_speedup(testbed),
+        "floor_iant_sim_robot_ticks_per_s": floor_robot_ticks_per_s(iant),
         "reference_iant_sim": reference_speedup(iant),
         "ns_per_robot_tick_vs_robots": scaling("robots.count", [2, 6, 24, 96, 384]),
         # random layout: any tag count fits the 90 x 90 arena (power law needs multiples of 64)
@@ -110,7 +144,8 @@ def run() -> dict:
     robots = list(res["ns_per_robot_tick_vs_robots"].values())
     res["tag_scaling_max_over_min"] = max(tags) / min(tags)
     res["robot_scaling_max_over_min"] = max(robots) / min(robots)
-    res["reference_speedup"] = res["reference_iant_sim"]["speedup"]
+    res["iant_sim_fraction_of_floor"] = (res["iant_sim_robot_ticks_per_s"]
+                                         / res["floor_iant_sim_robot_ticks_per_s"])
     res["targets"] = {k: {"target": t, "measured": res[k],
                           "met": res[k] <= t if k.endswith("max_over_min") else res[k] >= t}
                       for k, t in TARGETS.items()}
@@ -122,10 +157,13 @@ def format_table(res: dict) -> str:
              f"  testbed      {res['testbed_robot_ticks_per_s']:.3g} robot-ticks/s",
              f"  iant-sim     {res['iant_sim_robot_ticks_per_s']:.3g} robot-ticks/s",
              f"  cpfa-argos   {res['cpfa_argos_robot_ticks_per_s']:.3g} robot-ticks/s"]
-    for name in ("testbed", "iant_sim"):
-        r = res[f"reference_{name}"]
-        lines.append(f"  vs reference ({name}): {r['speedup']:.0f}x "
-                     f"(reference {r['reference_robot_ticks_per_s']:.3g} robot-ticks/s)")
+    lines.append(f"  speed floor (iant-sim world: a CRW turn, a step and a look per "
+                 f"robot-tick) {res['floor_iant_sim_robot_ticks_per_s']:.3g} robot-ticks/s; "
+                 f"a kernel robot-tick costs {1 / res['iant_sim_fraction_of_floor']:.2f} floor "
+                 "robot-ticks")
+    r = res["reference_iant_sim"]
+    lines.append(f"  plain-Python reference (the tests' oracle, for scale): "
+                 f"{r['reference_robot_ticks_per_s']:.3g} robot-ticks/s")
     lines.append("  ns per robot-tick vs robots: " + ", ".join(
         f"{k}: {v:.0f}" for k, v in res["ns_per_robot_tick_vs_robots"].items()))
     lines.append("  ns per robot-tick vs tags:   " + ", ".join(

@@ -1,10 +1,47 @@
-"""Evolution of controller parameters (DESIGN.md section 6; issue 3).
+"""Evolution of controller parameters (DESIGN.md section 6), generic over objectives.
 
 Modules, one concern each: :mod:`evolve.presets` (GA settings, ``iant2013`` and
 ``default``), :mod:`evolve.operators` (seeded selection, crossover, mutation),
-:mod:`evolve.objective` (what is maximised), :mod:`evolve.parallel` (joblib
-evaluation on loky, Dask or Ray), :mod:`evolve.loop` (the generational loop,
-checkpoint and resume), :mod:`evolve.rundir` (the run directory),
-:mod:`evolve.command` (``heteroswarm evolve``) and :mod:`evolve.demo`
-(``heteroswarm demo``). Entry point: :func:`evolve.loop.evolve`.
+:mod:`evolve.objective` (what is maximised: the protocol, benchmarks, and
+:func:`~evolve.objective.objective_for` a world config),
+:mod:`evolve.foraging` (the foraging objective), :mod:`evolve.parallel`
+(joblib evaluation on loky, Dask or Ray), :mod:`evolve.state` (the GA state
+and its checkpoint as data), :mod:`evolve.loop` (the generational loop,
+checkpoint and resume) and :mod:`evolve.rundir` (the run directory).
+
+Public API (imported lazily)::
+
+    from evolve import evolve, ga_preset, objective_for, load_run
+    result = evolve(objective_for(cfg), ga_preset("default").replace(population=20),
+                    seed=1, run_dir="runs/x", jobs=-1)
+    run = load_run("runs/x")   # config, best_parameters, generations, evaluations
 """
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "evolve": "evolve.loop",
+    "EvolutionResult": "evolve.loop",
+    "ga_preset": "evolve.presets",
+    "GASettings": "evolve.presets",
+    "objective_for": "evolve.objective",
+    "BenchmarkObjective": "evolve.objective",
+    "ForagingObjective": "evolve.foraging",
+    "Evaluator": "evolve.parallel",
+    "load_run": "evolve.rundir",
+    "open_run": "evolve.rundir",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'evolve' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -55,6 +55,18 @@ class ForagingObjective:
         return {"objective": "foraging", "controller": self.rule_set_name,
                 "config_hash": self.config.config_hash()}
 
+    def genome_from_file(self, path) -> np.ndarray:
+        """A genome from a parameter file (all or some parameters; the rest are the
+        world config's), e.g. to start a GA from saved parameters (``--initial``)."""
+        from abm.errors import ConfigError
+        from abm.foraging.config import read_parameter_file
+
+        rs, values = read_parameter_file(path)
+        if rs.name != self.rule_set_name:
+            raise ConfigError(f"initial = {str(path)!r} holds {rs.name} parameters, but the "
+                              f"world's controller is {self.rule_set_name}")
+        return self.config.with_parameters(values).parameters.copy()
+
     def warm(self) -> None:
         from abm.foraging.simulate import warm_kernels
 

@@ -56,7 +56,7 @@ from deap import tools
 
 from abm.seeding import as_seed_sequence, child
 from abm.stats import mean_se, standard_error
-from evolve.operators import clip_to_bounds, vary
+from evolve.operators import clip_to_bounds, mutGaussianProportional, vary
 from evolve.parallel import Evaluator
 from evolve.presets import GASettings
 from evolve.state import ORIGIN_INITIAL, GAState, Individual, new_state
@@ -105,11 +105,28 @@ def _generator(ss: np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(ss))
 
 
-def initial_population(objective, size: int, root: np.random.SeedSequence) -> np.ndarray:
-    """``size`` random genomes from the objective's init distributions (key (0,))."""
+def initial_population(objective, size: int, root: np.random.SeedSequence,
+                       initial: np.ndarray | None = None,
+                       ga: GASettings | None = None) -> np.ndarray:
+    """The first generation (drawn from key (0,)).
+
+    Without ``initial``: ``size`` random genomes from the objective's init
+    distributions. With ``initial`` (a known genome, e.g. saved parameters,
+    as iAnt-Sim's GA could start from): that genome first, then ``size - 1``
+    mutants of it by the GA's own mutation (``ga``'s rate, scale and floor).
+    """
     rng = _generator(child(root, 0))
-    pop = np.array([objective.random(rng) for _ in range(size)], dtype=np.float64)
-    return clip_to_bounds(pop, objective.lows, objective.highs)
+    if initial is None:
+        pop = np.array([objective.random(rng) for _ in range(size)], dtype=np.float64)
+        return clip_to_bounds(pop, objective.lows, objective.highs)
+    if ga is None:
+        raise ValueError("an initial genome needs the GA settings (its mutation)")
+    start = clip_to_bounds(np.asarray(initial, dtype=np.float64), objective.lows,
+                           objective.highs)
+    mutants = mutGaussianProportional(np.tile(start, (size - 1, 1)), ga.mutation_rate,
+                                      ga.mutation_scale, objective.lows, objective.highs, rng,
+                                      floor=ga.mutation_floor)
+    return np.vstack([start, mutants])
 
 
 def generation_tasks(root: np.random.SeedSequence, g: int, genomes: np.ndarray,
@@ -207,7 +224,8 @@ def run_generations(objective, ga: GASettings, state: GAState, evaluator: Evalua
         t0 = time.perf_counter()
         g = state.generation
         if g == 0:
-            genomes = initial_population(objective, ga.population, root)
+            initial = None if state.initial is None else np.asarray(state.initial)
+            genomes = initial_population(objective, ga.population, root, initial, ga)
             origin = np.full(ga.population, ORIGIN_INITIAL, dtype=np.int8)
             parents = np.full((ga.population, 2), -1, dtype=np.int64)
         else:
@@ -375,7 +393,8 @@ class _Progress:
 def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = None,
            jobs: int = 1, backend: str = "loky", scheduler: str | None = None,
            run_dir=None, resume: bool | None = False, progress: bool | None = None,
-           stream=None, handle_signals: bool = True) -> EvolutionResult:
+           stream=None, handle_signals: bool = True,
+           initial: np.ndarray | None = None) -> EvolutionResult:
     """Run (or resume) a GA on ``objective``; return its state and outcome.
 
     Args:
@@ -393,6 +412,9 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
             auto (None: a bar on a terminal).
         stream: where progress goes (default stderr).
         handle_signals: turn SIGINT/SIGTERM into a clean stop.
+        initial: a known genome to start from (the first generation is it and
+            its mutants, :func:`initial_population`); part of the run's
+            identity, so a resume must agree (None: whatever the run has).
 
     The result is identical whatever the evaluator, and a resumed run ends
     exactly where an uninterrupted one would.
@@ -402,7 +424,7 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
     root = as_seed_sequence(seed)
     opened = None
     if run_dir is not None:
-        opened = rd.open_run(run_dir, objective, ga, int(root.entropy), resume)
+        opened = rd.open_run(run_dir, objective, ga, int(root.entropy), resume, initial)
     elif resume:
         raise ValueError("resume needs a run_dir")
     directory = opened.directory if opened is not None else None
@@ -417,7 +439,7 @@ def evolve(objective, ga: GASettings, seed=0, *, evaluator: Evaluator | None = N
             evaluator = stack.enter_context(Evaluator(backend=backend, jobs=jobs,
                                                       scheduler=scheduler))
         if state is None:
-            state = new_state(objective, ga, root)
+            state = new_state(objective, ga, root, initial)
             if directory is not None:
                 directory.create(objective, ga, state)
         else:

@@ -66,8 +66,10 @@ __all__ = [
     "FINISHED",
     "NEW",
     "RESUME",
+    "LoadedRun",
     "OpenedRun",
     "RunDirectory",
+    "load_run",
     "open_run",
     "evaluations_frame",
     "generations_frame",
@@ -104,7 +106,10 @@ def provenance(objective, state) -> dict[str, Any]:
         from abm.io import provenance as world_provenance
 
         prov = world_provenance(config, state.seed)
-        prov["source"] = state.source  # the original file, also when resumed from config.toml
+        # The original files, also when resumed from config.toml.
+        prov["source"] = state.source
+        if state.parameter_sources is not None:
+            prov["parameter_sources"] = state.parameter_sources
     else:
         import platform
 
@@ -229,6 +234,8 @@ class RunDirectory:
     def _write_ga(self, ga: GASettings, state) -> None:
         doc = {"seed": state.seed, "ga": ga.as_dict(),
                "objective": {k: v for k, v in state.objective.items() if v is not None}}
+        if state.initial is not None:
+            doc["initial"] = dict(zip(state.names, state.initial))
         atomic_write_text(self.file(GA), "# GA settings of a heteroswarm evolve run\n"
                           + dump_toml(doc))
 
@@ -353,13 +360,15 @@ class OpenedRun:
     state: GAState | None  # the checkpoint (None for a new run)
 
 
-def open_run(run_dir, objective, ga: GASettings, seed: int, resume: bool | None) -> OpenedRun:
+def open_run(run_dir, objective, ga: GASettings, seed: int, resume: bool | None,
+             initial=None) -> OpenedRun:
     """Decide what a GA at ``run_dir`` does, reading only (nothing is written).
 
     ``resume=False``: ``run_dir`` must be new or empty (else ConfigError) -> NEW.
     ``resume=True``: ``run_dir`` must be a run of this objective, GA settings
     and seed (else ConfigError naming what differs) -> RESUME, or FINISHED if
-    it was post-evaluated at ``ga.generations`` already.
+    it was post-evaluated at ``ga.generations`` already. A given ``initial``
+    genome must be the one the run started from.
     ``resume=None`` (the demo, the reproduction): a run there is resumed or
     found finished as with True; an empty or absent path is NEW.
     """
@@ -370,8 +379,50 @@ def open_run(run_dir, objective, ga: GASettings, seed: int, resume: bool | None)
         directory.check_new()
         return OpenedRun(directory, NEW, None)
     state = directory.load_for_resume(objective, ga, seed)
+    if initial is not None and state.initial != [float(v) for v in initial]:
+        raise ConfigError(f"resume = {str(directory.path)!r}: the run started from "
+                          + ("random genomes" if state.initial is None else "another initial "
+                             "genome") + ", not the given --initial")
     done = state.finished and state.post["generations"] == ga.generations
     return OpenedRun(directory, FINISHED if done else RESUME, state)
+
+
+@dataclass
+class LoadedRun:
+    """A run directory read back (:func:`load_run`)."""
+
+    path: Path
+    config: Any  # the world config the run evolved on (with its starting parameters)
+    best_parameters: dict[str, float] | None  # name -> value; None until the run finishes
+    best: dict[str, Any] | None  # best.json, None until the run finishes
+    generations: pd.DataFrame  # generations.parquet
+    evaluations: pd.DataFrame  # evaluations.parquet
+    timings: pd.DataFrame  # timings.parquet
+    settings: GASettings
+    seed: int
+
+    @property
+    def evolved_config(self):
+        """The run's world with its best parameters (what ``simulate RUN_DIR`` runs)."""
+        if self.best_parameters is None:
+            raise ConfigError(f"{self.path} has not finished: it has no best parameters yet")
+        return self.config.with_parameters(self.best_parameters)
+
+
+def load_run(run_dir) -> LoadedRun:
+    """Read a run directory back: its config, best parameters, tables and settings."""
+    d = RunDirectory(run_dir)
+    ga, seed, _ = d.read_settings()
+    best = None
+    if d.file(BEST_JSON).is_file():
+        best = json.loads(d.file(BEST_JSON).read_text())
+    tables = {name: pd.read_parquet(d.file(name)) if d.file(name).is_file() else pd.DataFrame()
+              for name in (GENERATIONS, EVALUATIONS, TIMINGS)}
+    return LoadedRun(path=d.path, config=d.load_config(),
+                     best_parameters=None if best is None else dict(best["parameters"]),
+                     best=best, generations=tables[GENERATIONS],
+                     evaluations=tables[EVALUATIONS], timings=tables[TIMINGS], settings=ga,
+                     seed=seed)
 
 
 def _json_safe(x):
@@ -411,7 +462,10 @@ def best_document(state, objective) -> dict[str, Any]:
         "chosen_from": [{"source": c["source"], "generation": c["generation"],
                          "individual": c["individual"], **c["post"]}
                         for c in post["candidates"]],
+        # A count, and the last generation's number: generations are numbered
+        # from 0 here as in the Parquet files and the progress line.
         "generations": state.generation,
+        "last_generation": state.generation - 1,
         "ga": state.ga,
         "provenance": provenance(objective, state),
     })

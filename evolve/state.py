@@ -104,6 +104,10 @@ class GAState:
     post: dict[str, Any] | None = None
     #: Where the objective came from (e.g. the config file), for provenance.
     source: str | None = None
+    #: The known genome the first generation started from (None: random).
+    initial: list[float] | None = None
+    #: Where the world config's parameters came from (for provenance), if it says.
+    parameter_sources: dict[str, str] | None = None
 
     @property
     def generation(self) -> int:
@@ -123,12 +127,20 @@ class GAState:
         return int(np.argmax(self.fitness(g)))
 
 
-def new_state(objective, ga, root: np.random.SeedSequence) -> GAState:
-    """An empty state for ``objective`` under GA settings ``ga`` (a GASettings) and seed ``root``."""
+def new_state(objective, ga, root: np.random.SeedSequence, initial=None) -> GAState:
+    """An empty state for ``objective`` under GA settings ``ga`` (a GASettings), seed
+    ``root`` and an optional starting genome ``initial``."""
     return GAState(seed=int(root.entropy), ga=ga.as_dict(), objective=objective.identity(),
                    names=tuple(objective.names),
                    hof=tools.HallOfFame(ga.hall_of_fame, similar=_same_genome),
-                   source=getattr(getattr(objective, "config", None), "source", None))
+                   source=getattr(getattr(objective, "config", None), "source", None),
+                   initial=None if initial is None else [float(v) for v in initial],
+                   parameter_sources=_parameter_sources(objective))
+
+
+def _parameter_sources(objective) -> dict[str, str] | None:
+    sources = getattr(getattr(objective, "config", None), "parameter_sources", None)
+    return dict(sources) if sources else None
 
 
 # ------------------------------------------------------ checkpoint as data --
@@ -169,6 +181,7 @@ def state_to_arrays(state: GAState) -> dict[str, np.ndarray]:
     meta = {
         "version": state.version, "seed": state.seed, "ga": state.ga,
         "objective": state.objective, "names": list(state.names), "source": state.source,
+        "initial": state.initial, "parameter_sources": state.parameter_sources,
         "logbook": [dict(r) for r in state.logbook], "timings": state.timings,
         "hall_of_fame_size": state.hof.maxsize if state.hof is not None else None,
         "post": post_meta,
@@ -186,7 +199,9 @@ def state_from_arrays(arrays) -> GAState:
                          f"{CHECKPOINT_VERSION}")
     state = GAState(seed=int(meta["seed"]), ga=dict(meta["ga"]),
                     objective=dict(meta["objective"]), names=tuple(meta["names"]),
-                    source=meta["source"], timings=list(meta["timings"]))
+                    source=meta["source"], timings=list(meta["timings"]),
+                    initial=meta.get("initial"),
+                    parameter_sources=meta.get("parameter_sources"))
     for name in _HISTORY:
         a = np.asarray(arrays[name])
         setattr(state, name, [a[g].astype(_HISTORY_DTYPES[name]) for g in range(len(a))]

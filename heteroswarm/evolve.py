@@ -61,6 +61,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="new run directory (default runs/<name>-<ga>-s<seed>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR",
                    help="continue an interrupted (or extend a finished) run")
+    p.add_argument("--initial", metavar="FILE",
+                   help="start from a known parameter set (a parameter file or run directory; "
+                        "all or some parameters): the first generation is it and its mutants")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: on a terminal; otherwise one line "
                         "per generation)")
@@ -127,8 +130,9 @@ def run(args) -> int:
 
     objective, ga, seed, run_dir, resume = _settings(args)
     n_jobs = -1 if args.jobs is None else args.jobs
+    initial = None if args.initial is None else objective.genome_from_file(args.initial)
     # Validate the directory (and a checkpoint) before connecting to anything.
-    opened = open_run(run_dir, objective, ga, seed, resume)
+    opened = open_run(run_dir, objective, ga, seed, resume, initial)
     if opened.mode == FINISHED:
         print(f"{run_dir}: already complete ({opened.state.generation} generations); "
               "give a larger --generations to extend it")
@@ -138,7 +142,7 @@ def run(args) -> int:
               f"{ga.population} x {ga.generations} x {ga.evaluations}, seed {seed}, "
               f"{ev.describe()}; run directory {run_dir}", file=sys.stderr, flush=True)
         result = evolve(objective, ga, seed, evaluator=ev, run_dir=run_dir, resume=resume,
-                        progress=args.progress)
+                        progress=args.progress, initial=initial)
     if result.interrupted is not None:
         return 128 + int(result.interrupted)
     best, mean = result.state.post["best"], result.state.post["mean"]

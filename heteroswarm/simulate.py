@@ -37,7 +37,7 @@ def load(args):
 
 def run(args) -> int:
     from abm.foraging.simulate import simulate
-    from abm.io import check_table_path, provenance, write_table
+    from abm.io import check_table_path
 
     cfg = load(args)
     for opt in ("out", "trace"):
@@ -45,11 +45,7 @@ def run(args) -> int:
             check_table_path(getattr(args, opt), opt)
     result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
                       trace=args.trace is not None, progress=args.progress)
-    meta = provenance(cfg, result.seed)
-    if args.out:
-        write_table(result.runs, args.out, meta)
-    if args.trace:
-        write_table(result.trace, args.trace, meta)
+    result.write(runs=args.out, trace=args.trace)
     summary = result.summary()
     if args.json:
         print(json_line({"config": cfg["name"], "config_hash": cfg.config_hash(),

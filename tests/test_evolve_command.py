@@ -235,3 +235,51 @@ def test_simulate_takes_a_run_directory_and_runs_its_world_with_the_evolved_para
     start = load_config(small_run / "config.toml")
     assert doc["config_hash"] == start.with_parameters(best).config_hash()
     assert doc["config_hash"] != start.config_hash()
+
+
+def test_generation_numbers_agree_in_the_progress_lines_the_tables_and_best_json(tmp_path,
+                                                                                capsys):
+    d = tmp_path / "r"
+    assert main(["testbed", "--set", "duration_s=300", *SMALL, "--generations", "3",
+                 "--out", str(d)]) == 0
+    err = capsys.readouterr().err
+    printed = [int(line.split()[1]) for line in err.splitlines()
+               if line.startswith("generation ")]
+    gens = pd.read_parquet(d / "generations.parquet").generation.tolist()
+    evaluated = sorted(set(pd.read_parquet(d / "evaluations.parquet").generation))
+    doc = json.loads((d / "best.json").read_text())
+    assert printed == gens == evaluated == [0, 1, 2]
+    assert doc["last_generation"] == 2 and doc["generations"] == 3
+    assert doc["ga_fitness"]["generation"] in gens
+    assert all(c["generation"] in gens for c in doc["chosen_from"])
+
+
+def test_initial_seeds_the_first_generation_with_a_known_set_and_its_mutants(tmp_path):
+    from abm.foraging.params import IANT13
+
+    start = tmp_path / "start.json"
+    start.write_text(json.dumps({"walkDropRate": 0.5, "searchGiveupRate": 0.02}))
+    d = tmp_path / "r"
+    assert main(["testbed", "--set", "duration_s=300", *SMALL, "--population", "20",
+                 "--initial", str(start), "--out", str(d)]) == 0
+    ev = pd.read_parquet(d / "evaluations.parquet")
+    g0 = ev[ev.generation == 0][list(IANT13.names)].to_numpy()
+    known = IANT13.defaults()
+    known[IANT13.index("walkDropRate")] = 0.5
+    known[IANT13.index("searchGiveupRate")] = 0.02
+    assert np.array_equal(g0[0], known)  # the set itself, the rest from the testbed preset
+    changed = g0[1:] != known
+    # mutants by the GA's mutation: each gene moved with probability 0.1, by ~5 % of itself
+    assert 0.03 < changed.mean() < 0.2 and changed.any(axis=1).sum() >= 10
+    rel = np.abs(g0[1:][changed] - np.broadcast_to(known, g0[1:].shape)[changed])
+    assert np.all(rel <= 0.5 * np.abs(np.broadcast_to(known, g0[1:].shape)[changed]) + 1e-12)
+    st = RunDirectory(d).load_checkpoint()
+    assert st.initial == known.tolist()
+    assert main(["--resume", str(d), "--initial", str(tmp_path / "start.json")]) == 0
+    bad = tmp_path / "other.json"
+    bad.write_text(json.dumps({"walkDropRate": 0.4}))
+    assert main(["--resume", str(d), "--initial", str(bad)]) == 2
+    cpfa = tmp_path / "cpfa.json"
+    cpfa.write_text(json.dumps({"siteFidelityRate": 2.0}))
+    assert main(["testbed", *SMALL, "--initial", str(cpfa), "--out", str(tmp_path / "x")]) == 2
+    assert not (tmp_path / "x").exists()

@@ -22,10 +22,11 @@ def test_config_fields_are_documented_with_their_default(field):
     assert field.allowed() in row and field.meaning in row
 
 
-def test_every_parameter_is_documented():
+def test_every_parameter_is_documented_with_its_unit_bounds_and_exact_default():
     for rs in RULE_SETS.values():
         for p in rs.params:
-            assert f"| `{p.name}` | {p.meaning} |" in README, p.name
+            row = f"| `{p.name}` | {p.meaning} | {p.unit} | [{p.low:g}, {p.high:g}] | {p.default!r} |"
+            assert row in README, p.name
 
 
 def test_every_output_column_is_documented():
@@ -91,3 +92,23 @@ def test_every_preset_is_in_the_readme():
 
     for name in preset_names():
         assert f"| `{name}` |" in README, name
+
+
+def test_the_python_api_example_runs_as_written(tmp_path, monkeypatch):
+    """The README's Python API block, run as it stands, in a fresh directory."""
+    section = README.split("## Python API", 1)[1]
+    code = section.split("```python", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "README.md (Python API)", "exec"), namespace)
+    run = namespace["run"]
+    assert (tmp_path / "runs.parquet").is_file() and (tmp_path / "runs/api-demo/best.json").is_file()
+    assert list(run.generations.generation) == [0, 1, 2]
+    assert len(run.evaluations) == 8 * 3
+    assert namespace["again"].runs.config_hash.iloc[0] == run.evolved_config.config_hash()
+
+
+def test_heteroswarm_has_a_version():
+    import heteroswarm
+
+    assert heteroswarm.__version__.count(".") >= 2

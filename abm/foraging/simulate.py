@@ -188,6 +188,24 @@ class SimulationResult:
         """Mean and standard error of tags collected and tags per hour."""
         return summarize(self.runs)
 
+    def provenance(self) -> dict:
+        """The config, root seed, versions and commit behind these results."""
+        from abm.io import provenance
+
+        return provenance(self.config, self.seed)
+
+    def write(self, runs=None, trace=None) -> None:
+        """Write the runs and/or the trace (Parquet or CSV by the name), with provenance."""
+        from abm.io import write_table
+
+        meta = self.provenance()
+        if runs is not None:
+            write_table(self.runs, runs, meta)
+        if trace is not None:
+            if self.trace is None:
+                raise ValueError("no trace was recorded: simulate(..., trace=True)")
+            write_table(self.trace, trace, meta)
+
 
 def summarize(runs: pd.DataFrame) -> dict:
     """Mean and standard error per metric (tags collected, tags per hour)."""
