@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from heteroswarm import config, demo, evolve, export, simulate
+from heteroswarm import config, demo, evolve, export, reproduce, simulate
 from heteroswarm.args import Parser, run_parser
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (simulate, config, evolve, export, demo)
+COMMANDS = (simulate, config, evolve, export, reproduce, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

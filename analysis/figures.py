@@ -1,0 +1,143 @@
+"""Paper-style figures, drawn from tidy tables (pandas DataFrames) with matplotlib.
+
+Each function takes the data a figure shows and returns a
+``matplotlib.figure.Figure`` (nothing is read from disk here, and nothing is
+computed that the tables do not hold), so tests can check a figure through
+its matplotlib objects: bar heights, whisker lengths, line data, artists.
+:func:`save_figure` writes a figure as PNG (for reading) and PDF (for papers),
+atomically. The style (:func:`paper_style`) follows the paper: serif text,
+one-column width (3.5 in), thin axes without the top and right spines.
+
+Figures (the reproduction's numbering, :mod:`analysis.reproduce`):
+
+1. :func:`collection_bars`: tags collected per hour, drone off and on, per
+   layout, bars with standard-error whiskers (paper Fig. 3b).
+5. :func:`ga_curves`: best and mean +- SD fitness per generation of GA runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display is needed or used
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from abm.io import atomic_path  # noqa: E402
+
+__all__ = [
+    "COLOURS",
+    "collection_bars",
+    "ga_curves",
+    "paper_style",
+    "save_figure",
+]
+
+#: One colour per treatment or agent kind, the same in every figure.
+COLOURS = {
+    "drone off": "#8c8c8c",
+    "drone on": "#1f5fa8",
+    "heterogeneous": "#1f5fa8",
+    "homogeneous": "#c8553d",
+    "best": "#1f5fa8",
+    "mean": "#c8553d",
+}
+
+#: Width of one paper column, inches.
+COLUMN_IN = 3.5
+
+_STYLE = {
+    "font.family": "serif",
+    "font.size": 8,
+    "axes.titlesize": 8,
+    "axes.labelsize": 8,
+    "legend.fontsize": 7,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "axes.linewidth": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "lines.linewidth": 1.0,
+    "savefig.dpi": 200,
+    "savefig.bbox": "tight",
+    "pdf.fonttype": 42,  # TrueType in PDFs: editable text
+}
+
+
+@contextlib.contextmanager
+def paper_style() -> Iterator[None]:
+    """Matplotlib settings of the paper's figures, for the duration of a block."""
+    with matplotlib.rc_context(_STYLE):
+        yield
+
+
+def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
+    """Write ``fig`` to ``stem.png`` and ``stem.pdf`` atomically; close it; return the paths."""
+    stem = Path(stem)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = stem.with_suffix(f".{ext}")
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=ext)
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+def collection_bars(table: pd.DataFrame, title: str | None = None) -> Figure:
+    """Tags collected per hour with the drone off and on, per layout (paper Fig. 3b).
+
+    ``table``: one row per treatment (layout) with columns ``treatment``,
+    ``off_mean``, ``off_se``, ``on_mean``, ``on_se`` (tags per hour; the
+    standard errors are the whiskers), as :func:`analysis.compare.comparison_table`
+    makes. Bars are grouped by treatment: drone off, then drone on.
+    """
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+        x = np.arange(len(table))
+        width = 0.38
+        for k, (label, col) in enumerate((("drone off", "off"), ("drone on", "on"))):
+            ax.bar(x + (k - 0.5) * width, table[f"{col}_mean"], width,
+                   yerr=table[f"{col}_se"], capsize=2.5, label=label,
+                   color=COLOURS[label], error_kw={"elinewidth": 0.7, "capthick": 0.7})
+        ax.set_xticks(x, list(table["treatment"]))
+        ax.set_ylabel("tags collected per hour")
+        ax.set_ylim(0, None)
+        ax.legend(frameon=False)
+        if title:
+            ax.set_title(title)
+        fig.tight_layout()
+    return fig
+
+
+def ga_curves(runs: Mapping[str, pd.DataFrame], unit: Mapping[str, str] | None = None) -> Figure:
+    """Best and mean +- SD fitness per generation, one panel per GA run.
+
+    ``runs``: label -> a run's ``generations.parquet`` frame (columns
+    ``generation``, ``fitness_max``, ``fitness_avg``, ``fitness_std``);
+    ``unit``: label -> the fitness's unit (the y label).
+    """
+    unit = dict(unit or {})
+    with paper_style():
+        fig, axes = plt.subplots(1, len(runs), figsize=(COLUMN_IN * len(runs), 2.3),
+                                 squeeze=False)
+        for ax, (label, gens) in zip(axes[0], runs.items()):
+            g = gens["generation"].to_numpy()
+            avg, sd = gens["fitness_avg"].to_numpy(), gens["fitness_std"].to_numpy()
+            ax.fill_between(g, avg - sd, avg + sd, color=COLOURS["mean"], alpha=0.2,
+                            linewidth=0, label="mean ± SD")
+            ax.plot(g, avg, color=COLOURS["mean"], label="mean")
+            ax.plot(g, gens["fitness_max"], color=COLOURS["best"], label="best")
+            ax.set_xlabel("generation")
+            ax.set_ylabel(unit.get(label, "fitness"))
+            ax.set_title(label)
+            ax.legend(frameon=False)
+        fig.tight_layout()
+    return fig
