@@ -1,0 +1,79 @@
+"""The reproduction end to end (quick, Agg backend): files per experiment, a report whose
+numbers are the Parquet files', reuse of finished experiments, and a clean interruption."""
+
+import re
+
+import pandas as pd
+import pytest
+
+from analysis.experiment import Settings
+from analysis.reproduce import experiments, reproduce
+
+QUICK = Settings(quick=True, seed=3, jobs=1)
+QUICK_REPLICATES = 10  # per treatment of the collection experiment, quick
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    return out, reproduce(out, QUICK, say=lambda s: None, progress=False)
+
+
+def test_every_experiment_writes_its_figure_data_and_key(quick_run):
+    out, res = quick_run
+    names = [e.name for e in experiments()]
+    assert list(res.outcomes) == names
+    for name in names:
+        for ext in ("png", "pdf", "parquet", "json"):
+            assert (out / f"{name}.{ext}").is_file(), (name, ext)
+    assert (out / "report.md").is_file()
+
+
+def test_the_reports_numbers_are_the_parquet_files(quick_run):
+    out, _ = quick_run
+    report = (out / "report.md").read_text()
+    table = pd.read_parquet(out / "fig1_collection.parquet")
+    for r in table.itertuples():
+        row = next(line for line in report.splitlines() if f"({r.treatment})" in line)
+        assert f"ratio {r.ratio:.2f} [95 % CI {r.ci_low:.2f}, {r.ci_high:.2f}]" in row
+        assert f"off {r.off_mean:.1f} ± {r.off_se:.1f} (n = {r.replicates})" in row
+        runs = pd.read_parquet(out / "fig1_collection-runs.parquet")
+        grp = runs[runs.treatment == r.treatment]
+        assert r.on_mean == pytest.approx(grp[grp.drone].tags_per_hour.mean())
+        assert r.replicates == QUICK_REPLICATES
+    gens = pd.read_parquet(out / "fig5_ga.parquet")
+    scores = pd.read_parquet(out / "fig5_ga-scores.parquet")
+    best = scores[scores.genome == "evolved best"].score
+    row = next(line for line in report.splitlines() if "GA evolves" in line)
+    assert re.search(rf"best {best.mean():.1f} ± [0-9.]+ \(n = {len(best)}\)", row)
+    assert sorted(gens.generation.unique()) == [0, 1, 2, 3]
+    for name in ("fig1_collection.png", "fig5_ga.png"):
+        assert f"]({name})" in report
+    assert "git commit:" in report and "seed: 3" in report
+
+
+def test_a_rerun_reuses_finished_experiments_and_another_seed_does_not(quick_run, tmp_path):
+    out, _ = quick_run
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.suffix != ".md"}
+    again = reproduce(out, QUICK, say=lambda s: None, progress=False)
+    assert all(o.reused for o in again.outcomes.values())
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.suffix != ".md"} == before
+    other = reproduce(tmp_path, Settings(quick=True, seed=4, jobs=1), say=lambda s: None,
+                      progress=False, only=["fig1_collection"])
+    assert not other.outcomes["fig1_collection"].reused
+
+
+def test_an_interrupted_reproduction_keeps_what_finished(tmp_path, monkeypatch):
+    from analysis import experiments as exps
+
+    def stop(self, settings, out, say):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(exps.GACurves, "run", stop)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(tmp_path, QUICK, say=lambda s: None, progress=False)
+    assert (tmp_path / "fig1_collection.json").is_file()
+    assert not (tmp_path / "fig5_ga.json").exists() and not (tmp_path / "report.md").exists()
+    monkeypatch.undo()
+    res = reproduce(tmp_path, QUICK, say=lambda s: None, progress=False)
+    assert res.outcomes["fig1_collection"].reused and not res.outcomes["fig5_ga"].reused
