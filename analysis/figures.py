@@ -13,6 +13,11 @@ Figures (the reproduction's numbering, :mod:`analysis.reproduce`):
 1. :func:`collection_bars`: tags collected per hour, drone off and on, per
    layout, bars with standard-error whiskers (paper Fig. 3b).
 5. :func:`ga_curves`: best and mean +- SD fitness per generation of GA runs.
+6. :func:`foraging_paths`: a foraging trace: the robots' paths by state and
+   the drone's path.
+
+For one's own runs (``heteroswarm plot``): :func:`treatment_bars` (tags per
+hour per treatment of a ``simulate`` runs table).
 """
 
 from __future__ import annotations
@@ -28,14 +33,18 @@ matplotlib.use("Agg")  # files only: no display is needed or used
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from abm.io import atomic_path  # noqa: E402
 
 __all__ = [
     "COLOURS",
+    "STATE_COLOURS",
     "collection_bars",
+    "foraging_paths",
     "ga_curves",
+    "treatment_bars",
     "paper_style",
     "save_figure",
 ]
@@ -49,6 +58,11 @@ COLOURS = {
     "best": "#1f5fa8",
     "mean": "#c8553d",
 }
+
+#: Robot states of the foraging trace (the paper's Fig. 2c colours: travel out in
+#: yellow, search in blue, return in red).
+STATE_COLOURS = {"departing": "#d4a017", "searching": "#1f5fa8", "returning": "#c8553d",
+                 "scanning": "#6a3d9a", "at_nest": "#33a02c"}
 
 #: Width of one paper column, inches.
 COLUMN_IN = 3.5
@@ -139,5 +153,78 @@ def ga_curves(runs: Mapping[str, pd.DataFrame], unit: Mapping[str, str] | None =
             ax.set_ylabel(unit.get(label, "fitness"))
             ax.set_title(label)
             ax.legend(frameon=False)
+        fig.tight_layout()
+    return fig
+
+
+def treatment_bars(runs: pd.DataFrame) -> Figure:
+    """Tags per hour (mean with standard-error whiskers) per treatment of a runs table.
+
+    ``runs``: ``simulate``'s rows; a treatment is one config (``config_hash``),
+    labelled by its name, layout and drone setting.
+    """
+    from abm.stats import standard_error
+
+    groups = []
+    for _, grp in runs.groupby("config_hash", sort=False):
+        r = grp.iloc[0]
+        layout = r["clusters"] if r.get("clusters") else r["layout"]
+        label = f"{r['name']}\n{layout}, drone {'on' if r['drone'] else 'off'}"
+        v = grp["tags_per_hour"].to_numpy(dtype=float)
+        groups.append((label, v.mean(), float(standard_error(v)) if len(v) > 1 else 0.0,
+                       "drone on" if r["drone"] else "drone off"))
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(max(COLUMN_IN, 1.0 * len(groups)), 2.4))
+        x = np.arange(len(groups))
+        ax.bar(x, [g[1] for g in groups], 0.6, yerr=[g[2] for g in groups], capsize=2.5,
+               color=[COLOURS[g[3]] for g in groups],
+               error_kw={"elinewidth": 0.7, "capthick": 0.7})
+        ax.set_xticks(x, [g[0] for g in groups])
+        ax.set_ylabel("tags collected per hour")
+        ax.set_ylim(0, None)
+        fig.tight_layout()
+    return fig
+
+
+def foraging_paths(trace: pd.DataFrame, arena_m: tuple[float, float] | None = None,
+                   replicate: int | None = None) -> Figure:
+    """A foraging trace: each robot's path coloured by state, the drone's path dashed.
+
+    ``trace``: ``simulate --trace`` rows (``replicate``, ``tick``, ``agent``,
+    ``agent_id``, ``x_m``, ``y_m``, ``state``); one replicate is drawn (the
+    first, unless ``replicate`` is given). ``arena_m``: (width, height) for the
+    axes, metres.
+    """
+    rep = trace["replicate"].min() if replicate is None else replicate
+    tr = trace[trace["replicate"] == rep]
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(COLUMN_IN, COLUMN_IN))
+        drone = tr[tr["agent"] == "drone"].sort_values("tick")
+        if len(drone):
+            ax.plot(drone["x_m"], drone["y_m"], "--", color="0.55", linewidth=0.6,
+                    label="drone")
+        robots = tr[tr["agent"] == "robot"]
+        segments, colours = [], []
+        for _, path in robots.groupby("agent_id"):
+            path = path.sort_values("tick")
+            xy = path[["x_m", "y_m"]].to_numpy()
+            # each step from one tick to the next, coloured by the state it ends in
+            segments.append(np.stack([xy[:-1], xy[1:]], axis=1))
+            colours += [STATE_COLOURS.get(st, "k") for st in path["state"].astype(str)[1:]]
+        if segments:
+            ax.add_collection(LineCollection(np.concatenate(segments), colors=colours,
+                                             linewidths=0.7))
+        for name, colour in STATE_COLOURS.items():
+            if (robots["state"].astype(str) == name).any():
+                ax.plot([], [], color=colour, label=name)
+        if arena_m is not None:
+            ax.set_xlim(0, arena_m[0])
+            ax.set_ylim(0, arena_m[1])
+        else:
+            ax.autoscale_view()
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(frameon=False, loc="upper right", fontsize=6)
         fig.tight_layout()
     return fig

@@ -1,0 +1,166 @@
+"""Plots of one's own runs: the right figure for what a path is (``heteroswarm plot``).
+
+* a GA run directory (``ga.toml`` and ``generations.parquet``): its fitness curves;
+* a ``simulate`` runs table (``.parquet`` or ``.csv``): tags per hour by treatment;
+* a foraging trace (``simulate --trace``): the robots' paths by state, the
+  drone's path; :func:`animate` turns it into a GIF (Pillow) or MP4 (ffmpeg).
+
+Anything else is a one-line :class:`~abm.errors.ConfigError` saying what was
+expected.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from abm.errors import ConfigError
+
+__all__ = ["KINDS", "animate", "figure_for", "kind_of", "read_table"]
+
+#: What :func:`kind_of` recognises, and by which columns (for tables).
+KINDS = {
+    "ga_run": "a GA run directory (ga.toml, generations.parquet)",
+    "foraging_runs": "a simulate runs table (tags_per_hour, drone, config_hash, ...)",
+    "foraging_trace": "a foraging trace (tick, agent, agent_id, x_m, y_m, state)",
+}
+_COLUMNS = {
+    "foraging_runs": {"tags_per_hour", "drone", "config_hash", "name", "layout"},
+    "foraging_trace": {"replicate", "tick", "agent", "agent_id", "x_m", "y_m", "state"},
+}
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    """A Parquet or CSV table (CSV as written by :func:`abm.io.write_table`), or ConfigError."""
+    p = Path(path)
+    try:
+        if p.suffix.lower() == ".parquet":
+            return pd.read_parquet(p)
+        if p.suffix.lower() == ".csv":
+            return pd.read_csv(p, comment="#")
+    except Exception as exc:  # noqa: BLE001 - any reader failure: a malformed file
+        raise ConfigError(f"cannot read {p}: {type(exc).__name__}: "
+                          f"{str(exc).splitlines()[0] if str(exc) else ''}") from None
+    raise ConfigError(f"{p}: unknown file type {p.suffix or '(none)'!r}; expected a run "
+                      "directory, .parquet or .csv")
+
+
+def kind_of(path: str | Path) -> str:
+    """Which of :data:`KINDS` ``path`` is (ConfigError if none)."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"{p}: no such file or directory")
+    if p.is_dir():
+        if (p / "ga.toml").is_file() and (p / "generations.parquet").is_file():
+            return "ga_run"
+        raise ConfigError(f"{p} is a directory but not a GA run directory (expected ga.toml "
+                          "and generations.parquet)")
+    cols = set(read_table(p).columns)
+    for kind, need in _COLUMNS.items():
+        if need <= cols:
+            return kind
+    raise ConfigError(f"{p}: not a table plot knows; expected "
+                      + "; or ".join(KINDS[k] for k in _COLUMNS))
+
+
+def figure_for(path: str | Path):
+    """The figure for ``path`` (see the module docstring)."""
+    from analysis import figures
+
+    kind = kind_of(path)
+    p = Path(path)
+    if kind == "ga_run":
+        from evolve.rundir import load_run
+
+        run = load_run(p)
+        unit = (run.best or {}).get("fitness", {}).get("unit", "fitness")
+        if len(run.generations) == 0:
+            raise ConfigError(f"{p}: the run has no generation yet")
+        return figures.ga_curves({p.name: run.generations}, {p.name: unit})
+    table = read_table(p)
+    if kind == "foraging_runs":
+        if len(table) == 0:
+            raise ConfigError(f"{p}: the table has no rows")
+        return figures.treatment_bars(table)
+    return figures.foraging_paths(table, _arena_of(p))
+
+
+def _arena_of(path: Path) -> tuple[float, float] | None:
+    """The arena size (m) from a file's provenance, if it records the config."""
+    import tomllib
+
+    from abm.io import read_metadata
+
+    try:
+        toml = read_metadata(path).get("config_toml")
+        arena = tomllib.loads(toml)["arena"] if toml else None
+        return (float(arena["width_m"]), float(arena["height_m"])) if arena else None
+    except (KeyError, ValueError, tomllib.TOMLDecodeError):
+        return None
+
+
+def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int = 20) -> Path:
+    """A trace as an animation: ``.gif`` (Pillow) or ``.mp4`` (ffmpeg, where installed).
+
+    At most ``max_frames`` frames (ticks are subsampled evenly); robots are
+    dots in their state's colour, the drone a cross; the first replicate.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    from abm.io import atomic_path
+    from analysis.figures import COLUMN_IN, STATE_COLOURS, paper_style
+
+    out = Path(out)
+    ext = out.suffix.lower()
+    if ext not in (".gif", ".mp4"):
+        raise ConfigError(f"--animate {out}: unknown file type {ext or '(none)'!r}; expected "
+                          ".gif or .mp4")
+    if ext == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ConfigError(f"--animate {out}: .mp4 needs ffmpeg, which is not installed; "
+                          "write a .gif instead")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--animate {out}: directory {str(out.parent)!r} does not exist")
+    if kind_of(path) != "foraging_trace":
+        raise ConfigError(f"--animate needs a trace; {path} is not one")
+    trace = read_table(path)
+    tr = trace[trace["replicate"] == trace["replicate"].min()]
+    ticks = np.unique(tr["tick"].to_numpy())
+    frames = ticks[np.linspace(0, len(ticks) - 1, min(max_frames, len(ticks))).round().astype(int)]
+    by_tick = {t: g for t, g in tr[tr["tick"].isin(frames)].groupby("tick")}
+    arena = _arena_of(Path(path))
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(COLUMN_IN, COLUMN_IN))
+        if arena is None:
+            ax.set_xlim(tr["x_m"].min(), tr["x_m"].max())
+            ax.set_ylim(tr["y_m"].min(), tr["y_m"].max())
+        else:
+            ax.set_xlim(0, arena[0])
+            ax.set_ylim(0, arena[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        robots = ax.scatter([], [], s=12)
+        drone = ax.scatter([], [], marker="x", s=25, color="0.3")
+        label = ax.set_title("")
+
+        def draw(t):
+            g = by_tick[t]
+            r = g[g["agent"] == "robot"]
+            robots.set_offsets(r[["x_m", "y_m"]].to_numpy())
+            robots.set_color([STATE_COLOURS.get(s, "k") for s in r["state"].astype(str)])
+            d = g[g["agent"] == "drone"]
+            drone.set_offsets(d[["x_m", "y_m"]].to_numpy().reshape(-1, 2))
+            label.set_text(f"tick {t}")
+            return robots, drone, label
+
+        anim = animation.FuncAnimation(fig, draw, frames=list(frames), blit=False)
+        writer = animation.PillowWriter(fps=fps) if ext == ".gif" else animation.FFMpegWriter(fps=fps)
+        with atomic_path(out) as tmp:
+            anim.save(tmp.with_suffix(ext), writer=writer)
+            tmp.with_suffix(ext).replace(tmp)
+        plt.close(fig)
+    return out
