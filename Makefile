@@ -1,6 +1,6 @@
 # heteroswarm: set-up-and-go targets. Each creates .venv and installs the
 # project into it when needed, so a fresh clone needs only `make demo` or
-# `make test`; `make test` also apt-installs the AVR toolchain and simavr
+# `make test`; `make test` also apt-installs the AVR toolchain, simavr and avrdude
 # when they are missing (the firmware tests build and run the firmware).
 PYTHON ?= python3
 VENV   := .venv
@@ -24,6 +24,8 @@ test: $(STAMP) firmware-deps
 firmware-deps:
 	$(MAKE) -C robots_firmware deps
 
+# PARAMS=runs/x goes on to robots_firmware/Makefile, which looks a relative
+# path up from where make was started, then from here (the repository root).
 firmware: $(STAMP)
 	$(MAKE) -C robots_firmware PYTHON=$(abspath $(PY))
 

@@ -3,8 +3,8 @@
 # size report.
 #
 #   make -C robots_firmware            headers, firmware for every board, harness, sizes
-#   make -C robots_firmware deps       apt-get install the toolchain if anything is missing
-#                                      (the other targets do this themselves when needed)
+#   make -C robots_firmware deps       apt-get install the toolchain and avrdude if anything
+#                                      is missing (the other targets do this themselves when needed)
 #   make -C robots_firmware PARAMS=runs/x   compile a run's parameters in as the defaults
 #   make -C robots_firmware flash-uno PORT=/dev/ttyACM0   upload with avrdude
 #   make -C robots_firmware sizes      flash and RAM use against the boards' limits
@@ -13,12 +13,25 @@
 # mega (ATmega2560, hardware Serial) and uno-robot (ATmega328P, link =
 # SoftwareSerial on D4/D5 as wired on the iAnt).
 
-PYTHON ?= python3
-PARAMS ?=
-RULE_SET ?= iant13
 REPO := $(abspath $(CURDIR)/..)
+VENV := $(REPO)/.venv
+# The header generator needs the project's dependencies: the project's .venv
+# (created by the top-level Makefile's rule when missing) unless PYTHON= says otherwise.
+PYTHON ?= $(VENV)/bin/python
+PARAMS ?=
+# The rule set of the schema defaults (without PARAMS; with it, a check).
+RULE_SET ?=
 BUILD ?= $(CURDIR)/build
 GEN := $(BUILD)/gen
+
+# A relative PARAMS is looked up from where make was started (the shell's
+# $PWD, which make -C does not change), then from the repository root (where
+# heteroswarm evolve writes runs/), then from robots_firmware/; the first
+# that exists is used (and printed).
+STARTED_IN := $(filter /%,$(PWD))
+PARAMS_DIRS := $(STARTED_IN) $(filter-out $(STARTED_IN),$(REPO) $(CURDIR))
+PARAMS_PATH := $(if $(PARAMS),$(firstword $(foreach d,$(if $(filter /%,$(PARAMS)),/,$(PARAMS_DIRS)),\
+	$(wildcard $(abspath $(d)/$(PARAMS))))))
 
 ARDUINO_AVR ?= /usr/share/arduino/hardware/arduino/avr
 CORE := $(ARDUINO_AVR)/cores/arduino
@@ -36,7 +49,7 @@ OBJCOPY := avr-objcopy
 HOSTCC ?= cc
 
 APT_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libsimavrparts1 \
-	gcc libc6-dev make
+	gcc libc6-dev make avrdude
 AVRDUDE ?= avrdude
 PORT ?= /dev/ttyACM0
 
@@ -68,8 +81,8 @@ COMMON := -DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
 CSTD := -std=gnu11
 CXXSTD := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive
 
-.PHONY: all firmware headers harness hostcheck sizes deps check-tools clean flash-uno flash-mega flash-uno-robot \
-	_firmware _sizes
+.PHONY: all firmware headers harness hostcheck sizes deps check-tools check-flash clean \
+	flash-uno flash-mega flash-uno-robot _firmware _sizes
 .DEFAULT_GOAL := all
 
 HEX_FILES := $(foreach b,$(BOARDS),$(BUILD)/$(b)/firmware.hex)
@@ -89,7 +102,7 @@ _firmware: $(HEX_FILES)
 # Install the toolchain when something is missing (Debian/Ubuntu, needs root or sudo).
 deps:
 	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -z "$$missing" ]; then echo "AVR toolchain and simavr: all installed"; exit 0; fi; \
+	if [ -z "$$missing" ]; then echo "AVR toolchain, simavr and avrdude: all installed"; exit 0; fi; \
 	if ! command -v apt-get >/dev/null 2>&1; then \
 	  echo "error: missing$$missing and no apt-get here; install them by hand" >&2; exit 1; fi; \
 	SUDO=""; if [ "$$(id -u)" != 0 ]; then SUDO=sudo; \
@@ -110,12 +123,19 @@ check-tools:
 	test -f $(CORE)/Arduino.h || { echo "error: arduino-core-avr not installed ($(CORE)); run 'make -C robots_firmware deps'" >&2; exit 1; }; \
 	test -f /usr/include/simavr/sim_avr.h || { echo "error: libsimavr-dev not installed; run 'make -C robots_firmware deps'" >&2; exit 1; }
 
+$(VENV)/bin/python:
+	@echo "no $(VENV) yet: creating it (make -C $(REPO) .venv/.installed-stamp)"
+	@$(MAKE) --no-print-directory -C $(REPO) .venv/.installed-stamp
+
 # The generator rewrites a header only when its text changes, so this runs
-# every time without forcing rebuilds.
-headers: check-tools
+# every time without forcing rebuilds; it prints what the defaults are.
+headers: check-tools $(filter $(VENV)/bin/python,$(PYTHON))
+	@if [ -n "$(PARAMS)" ] && [ -z "$(PARAMS_PATH)" ]; then \
+	  echo "error: PARAMS=$(PARAMS): no such run directory or parameter file (looked in $(PARAMS_DIRS))" >&2; \
+	  exit 1; fi
 	@mkdir -p $(GEN)
-	cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.headers $(GEN) \
-	  --rule-set $(RULE_SET) $(if $(PARAMS),--params $(abspath $(PARAMS)))
+	@cd $(REPO) && PYTHONPATH=$(REPO)$${PYTHONPATH:+:$$PYTHONPATH} $(PYTHON) -m robots_firmware.headers $(GEN) \
+	  $(if $(RULE_SET),--rule-set $(RULE_SET)) $(if $(PARAMS),--params $(PARAMS_PATH))
 
 define BOARD_RULES
 $(1)_OUT := $(BUILD)/$(1)
@@ -183,13 +203,26 @@ _sizes: $(HEX_FILES)
 	  --boards-txt $(ARDUINO_AVR)/boards.txt --out $(BUILD)/sizes.json \
 	  $(foreach b,$(BOARDS),$(b)=$(BUILD)/$(b)/firmware.elf)
 
-# Upload to a real board (Arduino bootloaders: arduino/115200 on the Uno, wiring on the Mega).
-flash-uno: firmware
-	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/uno/firmware.hex:i
-flash-uno-robot: firmware
-	$(AVRDUDE) -p atmega328p -c arduino -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/uno-robot/firmware.hex:i
-flash-mega: firmware
-	$(AVRDUDE) -p atmega2560 -c wiring -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/mega/firmware.hex:i
+# Upload to a real board (Arduino bootloaders: arduino/115200 on the Uno, wiring
+# on the Mega). avrdude and the port are checked first, so that a missing one
+# is named in one line rather than by make's "No such file or directory".
+check-flash:
+	@command -v $(AVRDUDE) >/dev/null 2>&1 || { [ "$(AVRDUDE)" = avrdude ] && $(MAKE) --no-print-directory deps; }; \
+	command -v $(AVRDUDE) >/dev/null 2>&1 || { echo "error: $(AVRDUDE) not found; flashing needs avrdude \
+	('make -C robots_firmware deps' installs Debian's, or pass AVRDUDE=/path/to/avrdude)" >&2; exit 1; }
+	@case "$(PORT)" in /*) test -e "$(PORT)" || { echo "error: PORT=$(PORT) does not exist; connect the \
+	board and name its serial port, e.g. PORT=/dev/ttyACM0" >&2; exit 1; };; esac
+
+# board, MCU, avrdude programmer
+define FLASH_RULE
+flash-$(1): check-flash
+	@$(MAKE) --no-print-directory headers
+	@$(MAKE) --no-print-directory $(BUILD)/$(1)/firmware.hex
+	$(AVRDUDE) -p $(2) -c $(3) -P $(PORT) -b 115200 -D -U flash:w:$(BUILD)/$(1)/firmware.hex:i
+endef
+$(eval $(call FLASH_RULE,uno,atmega328p,arduino))
+$(eval $(call FLASH_RULE,uno-robot,atmega328p,arduino))
+$(eval $(call FLASH_RULE,mega,atmega2560,wiring))
 
 clean:
 	rm -rf $(BUILD)

@@ -1,5 +1,5 @@
 """Robots: export evolved parameters for the iAnt, and the Arduino firmware
-that consumes them (DESIGN.md sections 7 and 8; README, section "Robots").
+that consumes them (README, section "Robots").
 
 Python modules: :mod:`~robots_firmware.export` (the four export formats),
 :mod:`~robots_firmware.protocol` (the serial protocol's number formats and

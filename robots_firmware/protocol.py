@@ -1,5 +1,5 @@
 """The text protocol between a host and the heteroswarm iAnt firmware, and the
-number formats both sides share (DESIGN.md section 8; robots facts sections 2
+number formats both sides share (README, section "The serial protocol"; robots facts sections 2
 and 7).
 
 The firmware computes in IEEE-754 float32 (AVR ``float`` = ``double``). These

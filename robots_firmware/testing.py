@@ -4,7 +4,8 @@ host-in-the-loop runs.
 :func:`build` runs ``make -C robots_firmware`` (quick when nothing changed)
 and fails with a clear message when the AVR toolchain or simavr is missing;
 :class:`SimulatedBoard` starts the GPL-3 pty harness (a separate process:
-nothing here links simavr) and gives a :class:`FirmwareLink` to it.
+nothing here links simavr) and gives a :class:`FirmwareLink` to it. The
+tests' fixtures built on these are in ``tests/conftest.py``.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def build(extra_args: tuple[str, ...] = ()) -> Path:
     """
     if shutil.which("make") is None:
         raise FirmwareBuildError("make is not installed; the firmware tests need make and the AVR toolchain")
-    cmd = ["make", "-C", str(HERE), f"PYTHON={sys.executable}", *extra_args]
+    cmd = ["make", "-C", str(HERE), f"PYTHON={sys.executable}", f"BUILD={BUILD}", *extra_args]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise FirmwareBuildError(
@@ -202,47 +203,3 @@ class HostCheck:
         self.proc.stdin.close()
         self.proc.wait(timeout=10)
         self.proc.stdout.close()
-
-
-# -- pytest fixtures (import them into a test module to use them) ----------------
-_BUILT: Path | None = None
-
-
-def build_once() -> Path:
-    """:func:`build`, once per process."""
-    global _BUILT
-    if _BUILT is None:
-        _BUILT = build()
-    return _BUILT
-
-
-try:
-    import pytest
-except ImportError:  # pragma: no cover - pytest is a test dependency only
-    pytest = None
-
-if pytest is not None:
-
-    @pytest.fixture(scope="session")
-    def firmware_build():
-        """The firmware and harness, built (fails, never skips, without the toolchain)."""
-        return build_once()
-
-    @pytest.fixture(scope="module")
-    def hostcheck(firmware_build):
-        """The portable C parts built for the host."""
-        hc = HostCheck()
-        yield hc
-        hc.close()
-
-    @pytest.fixture(scope="module")
-    def uno(firmware_build):
-        """A simulated Uno running the firmware, shared by a module's tests."""
-        with SimulatedBoard("uno") as board:
-            yield board
-
-    @pytest.fixture
-    def fresh_uno(firmware_build, tmp_path):
-        """A simulated Uno with its own, blank EEPROM image."""
-        with SimulatedBoard("uno", eeprom=tmp_path / "eeprom.bin") as board:
-            yield board

@@ -34,3 +34,63 @@ def cli_env():
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     return env
+
+
+# -- the firmware tests' builds and simulated boards (robots_firmware.testing) --
+
+@pytest.fixture(scope="session")
+def firmware_build():
+    """The firmware, harness and host check, built once with make (fails, never
+    skips, without the toolchain); the build directory."""
+    from robots_firmware.testing import build
+
+    return build()
+
+
+@pytest.fixture(scope="module")
+def hostcheck(firmware_build):
+    """The firmware's portable C parts built for the host."""
+    from robots_firmware.testing import HostCheck
+
+    hc = HostCheck()
+    yield hc
+    hc.close()
+
+
+@pytest.fixture(scope="module")
+def uno(firmware_build):
+    """A simulated Uno running the firmware, shared by a module's tests."""
+    from robots_firmware.testing import SimulatedBoard
+
+    with SimulatedBoard("uno") as board:
+        yield board
+
+
+@pytest.fixture
+def fresh_uno(firmware_build, tmp_path):
+    """A simulated Uno with its own, blank EEPROM image."""
+    from robots_firmware.testing import SimulatedBoard
+
+    with SimulatedBoard("uno", eeprom=tmp_path / "eeprom.bin") as board:
+        yield board
+
+
+@pytest.fixture(scope="session")
+def evolved_runs(tmp_path_factory):
+    """Real run directories of a short GA, one per rule set, at
+    ``<base>/runs/<rule set>``: {"iant13": path, "cpfa7": path}."""
+    import io
+
+    from evolve.foraging import ForagingObjective
+    from evolve.loop import evolve
+    from evolve.presets import ga_preset
+
+    base = tmp_path_factory.mktemp("evolved")
+    ga = ga_preset("default").replace(population=4, generations=2, evaluations=2, post_evaluations=2)
+    runs = {}
+    for seed, controller in enumerate(("iant13", "cpfa7"), start=7):
+        cfg = load_config("testbed", {"duration_s": 300.0, "controller": controller})
+        runs[controller] = base / "runs" / controller
+        evolve(ForagingObjective(cfg), ga, seed, jobs=1, run_dir=runs[controller],
+               progress=False, stream=io.StringIO())
+    return runs

@@ -14,11 +14,7 @@ from abm import rng
 from abm.foraging.kernels import decisions as dk
 from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import protocol as pr
-from robots_firmware import testing as fw
 from robots_firmware.testing import SimulatedBoard
-
-# fixtures shared by the firmware tests (robots_firmware/testing.py)
-firmware_build = fw.firmware_build
 
 KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
 

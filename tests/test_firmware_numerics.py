@@ -18,11 +18,6 @@ from abm import rng
 from abm.foraging.kernels import decisions as dk
 from abm.foraging.params import IANT13, RULE_SETS
 from robots_firmware import protocol as pr
-from robots_firmware import testing as fw
-
-# fixtures shared by the firmware tests (robots_firmware/testing.py)
-firmware_build = fw.firmware_build
-hostcheck = fw.hostcheck
 
 getcontext().prec = 60
 PI = Decimal("3.14159265358979323846264338327950288419716939937510582097494")

@@ -13,14 +13,8 @@ import pytest
 from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
-from robots_firmware import testing as fw
 from robots_firmware.link import FirmwareError
 from robots_firmware.testing import SimulatedBoard
-
-# fixtures shared by the firmware tests (robots_firmware/testing.py)
-firmware_build = fw.firmware_build
-fresh_uno = fw.fresh_uno
-uno = fw.uno
 
 
 def param_sets(rule_set, seed=0):
@@ -29,13 +23,11 @@ def param_sets(rule_set, seed=0):
             "random1": rule_set.random(g), "random2": rule_set.random(g)}
 
 
-def run_dir(tmp_path, rule_set, vec):
-    run = tmp_path / f"run-{rule_set.name}"
-    run.mkdir(exist_ok=True)
-    (run / "best.json").write_text(json.dumps({"controller": rule_set.name,
-                                               "parameters": rule_set.as_dict(vec),
-                                               "fitness": 3.0, "provenance": {"seed": 1}}))
-    return run
+def param_file(tmp_path, rule_set, vec):
+    """A parameter file (the JSON layout load_parameter_file reads)."""
+    path = tmp_path / f"{rule_set.name}.json"
+    path.write_text(json.dumps({"controller": rule_set.name, "parameters": rule_set.as_dict(vec)}))
+    return path
 
 
 def check_echo(link, rule_set, line):
@@ -62,11 +54,14 @@ def test_boards_answer(firmware_build, board):
 
 
 @pytest.mark.parametrize("name", list(RULE_SETS))
-def test_parameters_round_trip(uno, tmp_path, name):
-    """export -> serial line -> firmware -> `parameters` echo: the exported values."""
+def test_parameters_round_trip(uno, tmp_path, evolved_runs, name):
+    """export -> serial line -> firmware -> `parameters` echo: the exported values,
+    for fixed sets and for a GA run's best."""
     rs = RULE_SETS[name]
-    for label, vec in param_sets(rs).items():
-        line = ex.export(run_dir(tmp_path, rs, vec), "line")
+    sources = {label: param_file(tmp_path, rs, vec) for label, vec in param_sets(rs).items()}
+    sources["evolved run"] = evolved_runs[name]
+    for label, src in sources.items():
+        line = ex.export(src, "line")
         assert uno.link.command(line.rstrip("\n")) == "ok", label
         check_echo(uno.link, rs, line)
         rname, source, crc = uno.link.status()
@@ -74,7 +69,25 @@ def test_parameters_round_trip(uno, tmp_path, name):
         # the firmware's CRC is zlib's over the float32s, and the header's
         f32 = [pr.decimal_to_f32(s) for s in line.strip().split(",")[1:]]
         assert crc == zlib.crc32(struct.pack(f"<{rs.size}f", *map(float, f32)))
-        assert f"0x{crc:08X}UL" in ex.export(run_dir(tmp_path, rs, vec), "header")
+        assert f"0x{crc:08X}UL" in ex.export(src, "header")
+
+
+# Each command's argument count, from the README's command table.
+ARGUMENTS = {"ready": 0, "version": 0, "status": 0, "defaults": 0, "seed": 1, "travel": 1, "search": 0,
+             "turn": 2, "lay": 1, "fidelity": 1, "follow": 1, "drive": 1, "align": 1, "motors": 3,
+             "delay": 1, "compass": 0, "ultrasound": 0, "mem": 0}
+
+
+@pytest.mark.parametrize("extra", [1, -1])
+def test_every_command_checks_its_argument_count(uno, extra):
+    """One argument too many (or too few) is refused by name, with the count the command takes."""
+    for name, n in ARGUMENTS.items():
+        if n + extra < 0:
+            continue
+        line = ",".join([name] + ["1"] * (n + extra))
+        want = f"error,{name} takes {n} argument{'' if n == 1 else 's'}"
+        assert uno.link.command(line) == want, line
+    assert uno.link.command("ready") == "ready"
 
 
 def test_parameters_round_trip_on_the_mega(firmware_build):

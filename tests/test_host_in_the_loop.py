@@ -15,12 +15,8 @@ from abm.foraging.kernels.state import C_DELIVERIES
 from abm.foraging.reference import StreamDecider, run_reference
 from abm.foraging.world import build_world
 from abm.rng import PCG32
-from robots_firmware import testing as fw
 from robots_firmware.serial_decider import SerialDecider, robot_parameters
 from robots_firmware.testing import SimulatedBoard
-
-# fixtures shared by the firmware tests (robots_firmware/testing.py)
-firmware_build = fw.firmware_build
 
 ROBOT = 0  # the robot whose controller runs on the (simulated) Arduino
 

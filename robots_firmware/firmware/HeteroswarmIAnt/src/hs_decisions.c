@@ -1,5 +1,5 @@
 /* hs_decisions: see hs_decisions.h. Each function mirrors the numba function
- * of the same name in abm/kernels/decisions.py: the same formula, the same
+ * of the same name in abm/foraging/kernels/decisions.py: the same formula, the same
  * draws (none where Python draws none), the probability clipped to [0, 1] the
  * same way, in float-float instead of float64.
  * SPDX-License-Identifier: MIT

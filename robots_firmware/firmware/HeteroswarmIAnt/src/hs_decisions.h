@@ -1,5 +1,5 @@
 /* hs_decisions: the controller's decision functions of
- * abm/kernels/decisions.py, in float32, consuming exactly the same draws.
+ * abm/foraging/kernels/decisions.py, in float32, consuming exactly the same draws.
  * informed: 0 none, 1 pheromone, 2 memory; n: neighbour count 0..8, or -1
  * when no tag was found. The caller validates the inputs first.
  * The real-valued steps are computed in float-float (hs_ff.h), so that the

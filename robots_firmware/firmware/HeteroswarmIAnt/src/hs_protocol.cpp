@@ -1,4 +1,4 @@
-/* hs_protocol: see hs_protocol.h and robots_firmware/README.md.
+/* hs_protocol: see hs_protocol.h and the README, section "The serial protocol".
  * SPDX-License-Identifier: MIT
  */
 #include "hs_protocol.h"
@@ -264,10 +264,13 @@ void HsProtocol::run() {
     return;
   }
   for (uint8_t i = 0; i < sizeof kCommands / sizeof kCommands[0]; i++) {
-    if (!is(kCommands[i].name)) continue;
-    Command c;
-    memcpy_P(&c, &kCommands[i], sizeof c);
-    if (c.args == kAnyArgs || wantArgs((uint8_t)c.args)) (this->*c.run)();
+    const Command *c = &kCommands[i];
+    if (!is(c->name)) continue;
+    /* only what is needed comes out of flash: the stack stays small */
+    int8_t args = (int8_t)pgm_read_byte(&c->args);
+    Handler handler;
+    memcpy_P(&handler, &c->run, sizeof handler);
+    if (args == kAnyArgs || wantArgs((uint8_t)args)) (this->*handler)();
     return;
   }
   error(F("unknown command"));

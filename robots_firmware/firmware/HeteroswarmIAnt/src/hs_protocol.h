@@ -1,5 +1,5 @@
 /* hs_protocol: the line protocol of the heteroswarm iAnt firmware over any
- * Arduino Stream (robots_firmware/README.md has the command table).
+ * Arduino Stream (the README, section "The serial protocol", has the command table).
  * One command per line (ended by \n, \r or \r\n); every non-empty line gets
  * exactly one reply line (println, so \r\n), except motors and delay, which
  * answer nothing, as on the 2015 robot.
@@ -45,10 +45,11 @@ class HsProtocol {
   /* One command: its name, the argument count wantArgs checks before the
    * handler runs (kAnyArgs: the handler checks), and the handler. */
   static const int8_t kAnyArgs = -1;
+  typedef void (HsProtocol::*Handler)();
   struct Command {
     char name[11]; /* the longest names, "parameters", "ultrasound", fit */
     int8_t args;
-    void (HsProtocol::*run)();
+    Handler run;
   };
   static const Command kCommands[];
 
