@@ -15,8 +15,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test,dask]'
 	@touch $(STAMP)
 
+# The main job on the embedded default: the paper's experiments, quick, with
+# their figures, data and report.md in demo-output/ (a rerun reuses them).
 demo: $(STAMP)
-	$(VENV)/bin/heteroswarm demo
+	$(VENV)/bin/heteroswarm reproduce --quick --out demo-output
 
 test: $(STAMP) firmware-deps
 	$(PY) -m pytest -q
