@@ -21,6 +21,7 @@ __all__ = ["WORLDS", "load", "world_of_file"]
 #: world name -> module with its ``load_config``
 WORLDS: dict[str, str] = {
     "foraging": "abm.foraging.config",
+    "coverage": "abm.coverage.config",
 }
 
 

@@ -1,0 +1,166 @@
+"""The gain schema of the coverage controllers (paper section 3.1, eqs. spring,
+purc, sensd, mand, purs, conob, manipulate): the one place that spells each
+gain's name, meaning, unit, bounds, default and how a random genome draws it.
+
+The kernel reads gains from a float64 vector in schema order through the
+index constants at the bottom of this module; a config's ``[gains]`` table,
+a gains file (``--params``) and the GA all go through :data:`GAINS`. Gains
+are per unit mass (the relays' law is an acceleration). Defaults are the
+facts file's suggestions (section 1.3) where it has one, else ours (see the
+README, "The coverage world").
+
+Physical limits (ranges, speeds, P_max) are config fields, not gains.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from abm.errors import ConfigError
+
+__all__ = ["GAINS", "Gain", "GainSchema"]
+
+
+@dataclass(frozen=True)
+class Gain:
+    """One evolvable controller gain with closed bounds [low, high].
+
+    ``init`` is how a random genome draws it: ``("uniform", a, b)`` or
+    ``("loguniform", a, b)`` (clipped to the bounds).
+    """
+
+    name: str
+    meaning: str
+    unit: str
+    low: float
+    high: float
+    default: float
+    init: tuple
+
+    def check(self, value, where: str = "") -> float:
+        """``value`` as a float, or a ConfigError naming the gain and its range."""
+        label = f"{where}{self.name}"
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise ConfigError(f"{label} must be a number in [{self.low:g}, {self.high:g}] "
+                              f"({self.unit}), got {value!r}")
+        v = float(value)
+        if not math.isfinite(v) or v < self.low or v > self.high:
+            raise ConfigError(f"{label} = {v!r} is out of bounds; allowed range "
+                              f"[{self.low:g}, {self.high:g}] ({self.unit})")
+        return v
+
+
+@dataclass(frozen=True)
+class GainSchema:
+    """The ordered gains of the coverage controllers."""
+
+    gains: tuple[Gain, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(g.name for g in self.gains)
+
+    @property
+    def size(self) -> int:
+        return len(self.gains)
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    @property
+    def lows(self) -> np.ndarray:
+        return np.array([g.low for g in self.gains], dtype=np.float64)
+
+    @property
+    def highs(self) -> np.ndarray:
+        return np.array([g.high for g in self.gains], dtype=np.float64)
+
+    def defaults(self) -> np.ndarray:
+        """The default gain vector (float64, schema order)."""
+        return np.array([g.default for g in self.gains], dtype=np.float64)
+
+    def vector(self, values: Mapping[str, float] | None = None, where: str = "gains.",
+               base: np.ndarray | None = None) -> np.ndarray:
+        """``base`` (default: the defaults) overridden by ``values`` (name -> value), validated."""
+        out = self.defaults() if base is None else np.array(base, dtype=np.float64)
+        for key, val in (values or {}).items():
+            if key not in self.names:
+                raise ConfigError(f"unknown gain {where}{key}; known: {', '.join(self.names)}")
+            i = self.index(key)
+            out[i] = self.gains[i].check(val, where)
+        return out
+
+    def validate_vector(self, vec, where: str = "gains.") -> np.ndarray:
+        """Check a full vector (schema order): length, finiteness and bounds."""
+        arr = np.asarray(vec, dtype=np.float64)
+        if arr.shape != (self.size,):
+            raise ConfigError(f"gains: expected {self.size} values ({', '.join(self.names)}), "
+                              f"got {arr.size}")
+        for g, v in zip(self.gains, arr):
+            g.check(float(v), where)
+        return arr
+
+    def as_dict(self, vec) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.names, np.asarray(vec, dtype=np.float64))}
+
+    def random(self, rng: np.random.Generator) -> np.ndarray:
+        """A random genome drawn from each gain's ``init`` distribution."""
+        out = np.empty(self.size)
+        for i, g in enumerate(self.gains):
+            kind, a, b = g.init
+            if kind == "uniform":
+                out[i] = rng.uniform(a, b)
+            elif kind == "loguniform":
+                out[i] = math.exp(rng.uniform(math.log(a), math.log(b)))
+            else:  # pragma: no cover - the schema is static
+                raise ValueError(kind)
+        return np.clip(out, self.lows, self.highs)
+
+
+GAINS = GainSchema((
+    Gain("relay_spring", "kappa: spring constant of the relays' Gabriel springs (eq. spring)",
+         "1/s^2", 0.0, 20.0, 1.0, ("loguniform", 0.05, 5.0)),
+    Gain("relay_damping", "delta: relay velocity damping, also in follower mode (eq. spring)",
+         "1/s", 0.0, 20.0, 2.0, ("uniform", 0.1, 6.0)),
+    Gain("target_attraction", "A_varsigma: pull of the relays toward the target region's centre",
+         "1/s^2", 0.0, 1.0, 0.01, ("loguniform", 0.001, 0.2)),
+    Gain("follower_gain", "alpha: relay follower mode alpha (x_k - x_i) toward a far agent (eq. purc)",
+         "1/s^2", 0.0, 20.0, 0.5, ("loguniform", 0.05, 5.0)),
+    Gain("pursuit_gain", "alpha: sensor pursuit law toward the evader (eq. purs)",
+         "1/s^2", 0.0, 20.0, 0.5, ("loguniform", 0.05, 5.0)),
+    Gain("manipulation_gain", "alpha: manipulator law taking the end effector to D (eq. manipulate)",
+         "1/s^2", 0.0, 20.0, 0.5, ("loguniform", 0.05, 5.0)),
+    Gain("sensor_spring", "kappa_k: ground agents' spring to their relay, search goal and QoS return",
+         "1/s^2", 0.0, 20.0, 1.0, ("loguniform", 0.05, 5.0)),
+    Gain("sensor_damping", "delta_k: ground agents' velocity damping in every mode (eq. sensd)",
+         "1/s", 0.0, 20.0, 2.0, ("uniform", 0.1, 6.0)),
+    Gain("search_step", "mean length of a search step (uniform on [0.5, 1.5] times this)",
+         "m", 0.1, 100.0, 5.0, ("uniform", 1.0, 15.0)),
+    Gain("search_turn_sd", "SD of the search heading's turn between steps",
+         "rad", 0.0, 6.283185307179586, 0.8, ("uniform", 0.0, 3.141592653589793)),
+    Gain("rest_fraction", "f: spring rest length R_eps = R_s + f (R_c - R_s), inside (R_s, R_c)",
+         "1", 0.01, 0.99, 0.4444444444444444, ("uniform", 0.1, 0.9)),
+    Gain("heading_gain", "k_theta: yaw-rate gain of the bicycle's steering map",
+         "1/s", 0.01, 50.0, 2.0, ("loguniform", 0.2, 10.0)),
+    Gain("obstacle_gain", "eta: strength of the repulsive obstacle potential (eq. conob)",
+         "m^4/s^2", 0.0, 100.0, 0.5, ("loguniform", 0.01, 5.0)),
+))
+
+# Kernel-side index constants (numba reads module globals as constants).
+G_RELAY_SPRING = GAINS.index("relay_spring")
+G_RELAY_DAMPING = GAINS.index("relay_damping")
+G_ATTRACTION = GAINS.index("target_attraction")
+G_FOLLOWER = GAINS.index("follower_gain")
+G_PURSUIT = GAINS.index("pursuit_gain")
+G_MANIP = GAINS.index("manipulation_gain")
+G_SENSOR_SPRING = GAINS.index("sensor_spring")
+G_SENSOR_DAMPING = GAINS.index("sensor_damping")
+G_SEARCH_STEP = GAINS.index("search_step")
+G_SEARCH_TURN = GAINS.index("search_turn_sd")
+G_REST_FRACTION = GAINS.index("rest_fraction")
+G_HEADING = GAINS.index("heading_gain")
+G_OBSTACLE = GAINS.index("obstacle_gain")

@@ -1,0 +1,128 @@
+"""Algorithm 1 of the paper (heterogeneous local consensus), inside numba.
+
+One pass over relays i = 0..N_c-1, for one kind of ground agent at a time
+(sensors, then manipulators), on the relays' Gabriel neighbours C_c^i:
+
+* A-hat = the neighbours j with n_j <= n_i; tau = floor((n_i + sum n_j) / (|A-hat| + 1)).
+* Special case: if exactly the neighbours other than one k have n_j = n_i and
+  n_k <= n_i - 2, move floor((n_i - n_k) / 2) to k. (The paper prints
+  n_k + (n_k + n_i)/2, which overshoots: n_i = 5, n_k = 1 would give 4 and 2;
+  we read it as (n_i - n_k)/2.)
+* Otherwise move tau - n_j to each j of A-hat (none when it is negative).
+* Remainder (our addition): while some neighbour j has n_j <= n_i - 2, move one
+  more to the emptiest such j. Without it a relay with a remainder can keep a
+  gap of 2 for ever (n = 4 beside two neighbours with 2: tau = 2, nothing
+  moves); with it a pass ends with every neighbour gap <= 1 where geometry
+  allows, as quantized consensus does (Kashyap, Basar, Srikant 2007).
+
+A move takes the agent of relay i, of that kind, closest to relay j among
+those inside j's disk B(x_j, R) (closest first; ties: lower index); when
+there is none the move does not happen. Counts follow the moves that
+happen, so their sum is conserved. Each unit moves from a count to one at
+least 2 lower, so sum n^2 falls and the pass terminates.
+"""
+
+import numba as nb
+
+
+@nb.njit(cache=True)
+def _move_one(i, j, kind, n_hub, n, px, py, parent, kinds, r2):
+    """Reassign i's agent of ``kind`` closest to relay j and inside j's disk; -1 if none."""
+    best = -1
+    bestd = 0.0
+    for p in range(n_hub, n):
+        if parent[p] != i or kinds[p] != kind:
+            continue
+        dx = px[p] - px[j]
+        dy = py[p] - py[j]
+        d = dx * dx + dy * dy
+        if d <= r2 and (best < 0 or d < bestd):
+            best = p
+            bestd = d
+    if best >= 0:
+        parent[best] = j
+    return best
+
+
+@nb.njit(cache=True)
+def _give(i, j, amount, kind, n_hub, n, px, py, parent, kinds, r2, counts):
+    moved = 0
+    for _ in range(amount):
+        if _move_one(i, j, kind, n_hub, n, px, py, parent, kinds, r2) < 0:
+            break
+        counts[i] -= 1
+        counts[j] += 1
+        moved += 1
+    return moved
+
+
+@nb.njit(cache=True)
+def consensus_pass(kind, n_hub, n, px, py, parent, kinds, gg_start, gg_items, r, counts,
+                   snap, blocked):
+    """One pass of Algorithm 1 for agents of ``kind`` (in place on ``parent``).
+
+    ``px``, ``py``: positions of every agent (relays first); ``gg_*``: the backbone
+    Gabriel adjacency (node n_hub, the base station, is skipped); ``counts``,
+    ``snap``, ``blocked``: scratch of n_hub + 1 entries. Returns the moves made.
+    """
+    r2 = r * r
+    for i in range(n_hub):
+        counts[i] = 0
+    for p in range(n_hub, n):
+        if kinds[p] == kind:
+            counts[parent[p]] += 1
+    moves = 0
+    for i in range(n_hub):
+        ni = counts[i]
+        total = ni
+        nhat = 0
+        for a in range(gg_start[i], gg_start[i + 1]):
+            j = gg_items[a]
+            if j < n_hub:
+                snap[j] = counts[j]
+                if counts[j] <= ni:
+                    total += counts[j]
+                    nhat += 1
+        if nhat == 0:
+            continue
+        tau = total // (nhat + 1)
+        special = -1
+        for a in range(gg_start[i], gg_start[i + 1]):
+            k = gg_items[a]
+            if k >= n_hub or snap[k] > ni or snap[k] > ni - 2:
+                continue
+            others_equal = True
+            for b in range(gg_start[i], gg_start[i + 1]):
+                j = gg_items[b]
+                if j != k and j < n_hub and snap[j] <= ni and snap[j] != ni:
+                    others_equal = False
+                    break
+            if others_equal:
+                special = k
+                break
+        if special >= 0:
+            moves += _give(i, special, (ni - snap[special]) // 2, kind, n_hub, n, px, py,
+                           parent, kinds, r2, counts)
+        else:
+            for a in range(gg_start[i], gg_start[i + 1]):
+                j = gg_items[a]
+                if j < n_hub and snap[j] <= ni and tau - snap[j] > 0:
+                    moves += _give(i, j, tau - snap[j], kind, n_hub, n, px, py, parent, kinds,
+                                   r2, counts)
+        # remainder: one at a time to the emptiest neighbour at least 2 below
+        for a in range(gg_start[i], gg_start[i + 1]):
+            blocked[gg_items[a]] = 0
+        while True:
+            target = -1
+            for a in range(gg_start[i], gg_start[i + 1]):
+                j = gg_items[a]
+                if (j < n_hub and blocked[j] == 0 and counts[j] <= counts[i] - 2
+                        and (target < 0 or counts[j] < counts[target])):
+                    target = j
+            if target < 0:
+                break
+            if _give(i, target, 1, kind, n_hub, n, px, py, parent, kinds, r2, counts) == 0:
+                blocked[target] = 1
+            else:
+                moves += 1
+    return moves

@@ -1,0 +1,103 @@
+"""Plane geometry inside numba: angles, rays and segments, disks.
+
+Obstacles reach the kernels as an (M, 4) array of segments ``x0, y0, x1,
+y1`` (polygon edges and the four walls); shapely builds them outside numba.
+"""
+
+import math
+
+import numba as nb
+
+TWO_PI = 2.0 * math.pi
+
+
+@nb.njit(cache=True, inline="always")
+def wrap_angle(a):
+    """``a`` wrapped to [-pi, pi) (rad)."""
+    return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
+
+
+@nb.njit(cache=True)
+def ray_hit(px, py, ux, uy, ax, ay, bx, by):
+    """Distance t >= 0 along the ray p + t u (u a unit vector) to segment a-b, or inf.
+
+    Also returns the gradient of t with respect to p, -n / (u . n) with n the
+    segment's normal (0, 0 when there is no hit).
+    """
+    ex = bx - ax
+    ey = by - ay
+    den = ux * ey - uy * ex
+    if den == 0.0:
+        return math.inf, 0.0, 0.0
+    qx = ax - px
+    qy = ay - py
+    t = (qx * ey - qy * ex) / den
+    s = (qx * uy - qy * ux) / den
+    if t < 0.0 or s < 0.0 or s > 1.0:
+        return math.inf, 0.0, 0.0
+    # n = (-ey, ex); grad t = -n / (u . n) = (ey, -ex) / (u . n), u . n = -den
+    return t, -ey / den, ex / den
+
+
+@nb.njit(cache=True)
+def motion_hit(px, py, dx, dy, ax, ay, bx, by):
+    """Smallest s in [0, 1] where the motion p + s d meets segment a-b, or inf."""
+    ex = bx - ax
+    ey = by - ay
+    den = dx * ey - dy * ex
+    if den == 0.0:
+        return math.inf
+    qx = ax - px
+    qy = ay - py
+    s = (qx * ey - qy * ex) / den
+    w = (qx * dy - qy * dx) / den
+    if s < 0.0 or s > 1.0 or w < 0.0 or w > 1.0:
+        return math.inf
+    return s
+
+
+@nb.njit(cache=True)
+def point_segment_dist2(px, py, ax, ay, bx, by):
+    """Squared distance from p to segment a-b (m^2)."""
+    ex = bx - ax
+    ey = by - ay
+    l2 = ex * ex + ey * ey
+    t = 0.0
+    if l2 > 0.0:
+        t = ((px - ax) * ex + (py - ay) * ey) / l2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    qx = ax + t * ex - px
+    qy = ay + t * ey - py
+    return qx * qx + qy * qy
+
+
+@nb.njit(cache=True)
+def disk_smax(px, py, dx, dy, cx, cy, r):
+    """Largest s in [0, 1] with |p + s d - c| <= r, for p inside the disk; 0 if p is not."""
+    qx = px - cx
+    qy = py - cy
+    c0 = qx * qx + qy * qy - r * r
+    if c0 > 0.0:
+        return 0.0
+    a = dx * dx + dy * dy
+    if a == 0.0:
+        return 1.0
+    b = qx * dx + qy * dy
+    # a s^2 + 2 b s + c0 <= 0; the positive root, written to avoid cancellation
+    disc = b * b - a * c0
+    root = math.sqrt(disc) if disc > 0.0 else 0.0
+    if b >= 0.0:
+        s = -c0 / (b + root) if b + root > 0.0 else 1.0
+    else:
+        s = (root - b) / a
+    return min(max(s, 0.0), 1.0)
+
+
+@nb.njit(cache=True, inline="always")
+def inside_disk(x, y, cx, cy, r):
+    dx = x - cx
+    dy = y - cy
+    return dx * dx + dy * dy <= r * r

@@ -1,0 +1,100 @@
+"""Sensing inside numba (paper section 3.3): the ground agents' sector field of
+view (eq. vision_s) with its near and far halves, the detection fields
+(eqs. vision_r, pr_r, peak-normalised), and obstacles sensed by a ray fan
+with the repulsive potential of eq. (conob).
+"""
+
+import math
+
+import numba as nb
+
+from abm.coverage.kernels.geometry import TWO_PI, ray_hit
+
+OUTSIDE = 0
+NEAR_HALF = 1
+FAR_HALF = 2
+
+
+@nb.njit(cache=True)
+def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
+    """Where point p lies in the field of view with apex a, heading th (rad),
+    half-angle acos(cos_half), ranges [rmin, rmax] (m): OUTSIDE, NEAR_HALF
+    (rmin <= r <= (rmin + rmax) / 2) or FAR_HALF."""
+    dx = px - ax
+    dy = py - ay
+    r2 = dx * dx + dy * dy
+    if r2 > rmax * rmax or r2 < rmin * rmin:
+        return OUTSIDE
+    r = math.sqrt(r2)
+    if dx * math.cos(th) + dy * math.sin(th) < r * cos_half:
+        return OUTSIDE
+    if r <= 0.5 * (rmin + rmax):
+        return NEAR_HALF
+    return FAR_HALF
+
+
+@nb.njit(cache=True)
+def sector_detection(px, py, ax, ay, th, rmin, rmax, sigma):
+    """Detection probability of a point inside the field of view: exp(-|p - c|^2 /
+    (2 sigma^2)), c the centroid a + (rmin + rmax)/2 (cos th, sin th) (peak 1)."""
+    mid = 0.5 * (rmin + rmax)
+    dx = px - (ax + mid * math.cos(th))
+    dy = py - (ay + mid * math.sin(th))
+    return math.exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma))
+
+
+@nb.njit(cache=True)
+def disk_detection(px, py, ax, ay, radius, sigma):
+    """A relay camera's detection probability: exp(-r^2 / (2 sigma^2)) within radius, else 0."""
+    dx = px - ax
+    dy = py - ay
+    r2 = dx * dx + dy * dy
+    if r2 > radius * radius:
+        return 0.0
+    return math.exp(-r2 / (2.0 * sigma * sigma))
+
+
+@nb.njit(cache=True)
+def ray_fan(px, py, th0, rays, rmax, segs, cand, ncand):
+    """Shortest hit of a fan of ``rays`` rays (angles th0 + 2 pi k / rays) against the
+    candidate segments ``segs[cand[:ncand]]``: (rho, d rho / dx, d rho / dy), rho = inf
+    when nothing lies within rmax."""
+    best = math.inf
+    gx = 0.0
+    gy = 0.0
+    for k in range(rays):
+        ang = th0 + TWO_PI * k / rays
+        ux = math.cos(ang)
+        uy = math.sin(ang)
+        for c in range(ncand):
+            s = cand[c]
+            t, tx, ty = ray_hit(px, py, ux, uy, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3])
+            if t < best:
+                best = t
+                gx = tx
+                gy = ty
+    if best > rmax:
+        return math.inf, 0.0, 0.0
+    return best, gx, gy
+
+
+@nb.njit(cache=True)
+def repulsion(rho, grad_x, grad_y, eta, rmin, rho0):
+    """-grad W of W = 1/2 eta (1/rho - 1/rho0)^2 for rmin <= rho <= rho0, else 0 (eq. conob).
+
+    ``grad`` is d rho / dx of the sensed distance; returns the acceleration (m/s^2).
+    """
+    if rho < rmin or rho > rho0:
+        return 0.0, 0.0
+    # dW/drho = -eta (1/rho - 1/rho0) / rho^2
+    f = eta * (1.0 / rho - 1.0 / rho0) / (rho * rho)
+    return f * grad_x, f * grad_y
+
+
+@nb.njit(cache=True)
+def potential(rho, eta, rmin, rho0):
+    """W of eq. (conob) (m^2/s^2)."""
+    if rho < rmin or rho > rho0:
+        return 0.0
+    d = 1.0 / rho - 1.0 / rho0
+    return 0.5 * eta * d * d

@@ -1,0 +1,183 @@
+"""State layout of the coverage kernel (paper section 3).
+
+The state is a few packed arrays (column constants below) plus
+:class:`Settings`, a NamedTuple of scalars. Positions are metres in the
+workspace frame (walls at 0 and width / height), time is counted in steps
+of ``dt`` seconds. Agents are indexed relays first (``0 .. n_hub - 1``),
+then sensors, then manipulators; the relays and the base station form the
+*backbone* (node ``n_hub`` of the backbone arrays is the base station),
+sensors and manipulators are *leaves*, each assigned to one relay. The
+homogeneous team uses the same layout with ground bodies everywhere.
+Everything is allocated once by :mod:`abm.coverage.world`.
+"""
+
+from typing import NamedTuple
+
+# Agent kinds, bodies and roles.
+RELAY = 0
+SENSOR = 1
+MANIPULATOR = 2
+KIND_NAMES = ("relay", "sensor", "manipulator")
+HOLONOMIC = 0  # double integrator (relays of the heterogeneous team)
+BICYCLE = 1  # eq. (1) with the steering servo
+
+# Modes (one numbering for every agent; the evader's at the end).
+M_SPRING_MASS = 0  # relay: Gabriel springs + damping + target attraction (eq. spring)
+M_FOLLOWER = 1  # relay: follows its farthest agent beyond R_eps (eq. purc)
+M_SPRING = 2  # ground agent inside R_s of its relay: spring out to R_s (eq. sensd)
+M_SEARCH = 3  # ground agent in the annulus R_s .. R_eps: random search
+M_PURSUIT = 4  # sensor tracking the evader (eq. purs)
+M_MANIPULATE = 5  # manipulator taking its end effector to D (eq. manipulate)
+M_QOS = 6  # ground agent whose SINR is below T: drives toward its relay
+M_HOLD = 7  # manipulator holding D
+M_DISABLED = 8  # manipulator caught by the evader
+M_ORBIT = 9  # evader circling D
+M_FLEE = 10  # evader fleeing a sensor
+M_CHASE = 11  # evader chasing a manipulator
+M_CAPTURED = 12  # evader captured by a sensor
+MODE_NAMES = ("spring_mass", "follower", "spring", "search", "pursuit", "manipulate", "qos",
+              "hold", "disabled", "orbit", "flee", "chase", "captured")
+
+# Float columns of the agents, float64[n, N_AF].
+X = 0  # m
+Y = 1
+VX = 2  # planar velocity, m/s (bicycles: v (cos th, sin th))
+VY = 3
+TH = 4  # heading, rad (bicycles)
+GAM = 5  # steering angle gamma, rad (bicycles)
+V = 6  # signed forward speed, m/s (bicycles)
+GOX = 7  # search goal, offset from the relay, m
+GOY = 8
+PSI = 9  # search heading, rad
+PX = 10  # position at the previous step (shadowing decorrelation)
+PY = 11
+SINR = 12  # dB, this step (leaves)
+NX = 13  # next position, heading, speed, velocity (scratch of one step)
+NY = 14
+NTH = 15
+NV = 16
+NVX = 17
+NVY = 18
+GD = 19  # gamma_d of this step
+N_AF = 20
+
+# Integer columns of the agents, int64[n, N_AI].
+KIND = 0
+BODY = 1
+PARENT = 2  # relay index (leaves) or -1
+MODE = 3
+TRACK = 4  # 1 while a sensor tracks the evader / once a manipulator has seen D
+GOAL_SET = 5  # a search goal exists
+GOAL_TIMER = 6  # steps left before a new search goal
+N_AI = 7
+
+# Evader state, float64[N_EV].
+E_X = 0
+E_Y = 1
+E_MODE = 2
+E_CAPTURED = 3  # 0 / 1
+N_EV = 4
+
+# Counters, int64[N_COUNTERS].
+C_VIOLATIONS = 0  # (state, agent) pairs off the connected network
+C_VIOLATION_STATES = 1  # states with at least one violation
+C_TRANSFERS = 2  # Algorithm 1 reassignments
+C_QOS = 3  # receiver-steps in QoS return
+C_BELOW = 4  # receiver-steps with SINR < T
+C_RECEIVER_STEPS = 5
+C_CAUGHT = 6  # manipulators disabled by the evader
+C_CAPTURE_STEP = 7  # step after which the evader was captured (-1: never)
+C_TARGET_STEP = 8  # step after which an end effector reached D (-1: never)
+C_RELAY_EVADER_STEP = 9  # first relay-camera detection of the evader (-1: never)
+C_RELAY_TARGET_STEP = 10  # first relay-camera detection of D (-1: never)
+C_FOLLOWER = 11  # relay-steps in follower mode
+C_STALLED = 12  # agent-steps whose step the connectivity filter cut to zero
+N_COUNTERS = 13
+
+# Float results, float64[N_RESULTS].
+R_SINR_MIN = 0  # dB over receiver-steps (+inf when there are no receivers)
+N_RESULTS = 1
+
+#: |cos(heading error)| never goes below this in the bicycle map, so that a
+#: car asked to turn keeps moving (it cannot turn in place).
+MIN_COS = 0.3
+#: constraint radii are shrunk by this fraction so rounding never breaks a link.
+RADIUS_TOL = 1e-9
+
+
+class Settings(NamedTuple):
+    """Scalar settings of a run, in SI units (m, s, rad, W)."""
+
+    steps: int
+    dt: float
+    width: float
+    height: float
+    base_x: float
+    base_y: float
+    centre_x: float  # c_varsigma
+    centre_y: float
+    target_x: float  # D
+    target_y: float
+    grasp_tol: float
+    n_hub: int  # relays (backbone agents)
+    n: int  # all agents
+    homogeneous: bool
+    r_backbone: float  # link range between backbone nodes
+    r_leaf: float  # relay -> leaf link range
+    r_rest: float  # spring rest length R_eps (scaled in the homogeneous team)
+    r_inner: float  # R_s of the leaf laws (scaled in the homogeneous team)
+    r_s: float  # R_s: interferers lie within this of a receiver
+    eps: float  # epsilon(dt) of Theorem 1
+    consensus: bool
+    relay_vmax: float
+    relay_amax: float
+    relay_view: float  # Xi_i
+    relay_sigma: float  # phi_i
+    relay_avoid: bool
+    hub_vmax: float  # speed cap of the backbone agents' bodies
+    sensor_vmax: float
+    manip_vmax: float
+    reach: float  # sqrt(l1^2 + l2^2): end effector at the best manipulability
+    wheelbase: float
+    servo: float
+    steer_max: float
+    view_range: float  # Xi_k
+    view_min: float  # xi_k
+    view_half: float  # theta_k
+    view_cos: float  # cos(theta_k)
+    view_sigma: float  # phi_k
+    laser_range: float  # Phi = rho_0
+    laser_min: float  # phi
+    rays: int
+    clearance: float
+    evader_on: bool
+    evader_speed: float
+    orbit_r: float
+    sense_r: float
+    leash: float
+    catch_r: float
+    power_control: bool
+    additive: bool
+    beta: float
+    l0: float
+    gain_k: float
+    sigma_db: float
+    decorrelation: float
+    psi0: float
+    threshold_lin: float
+    threshold_db: float
+    pmax: float
+    pmin: float
+    noise: float
+    lmin: float
+    pc_iters: int
+    cell: float
+    ncx: int  # coverage raster columns
+    ncy: int
+    sg_cell: float  # obstacle segment grid
+    sgx: int
+    sgy: int
+    bg_cell: float  # backbone grid
+    bgx: int
+    bgy: int
+    record_trace: bool

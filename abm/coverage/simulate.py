@@ -1,0 +1,385 @@
+"""Run seeded replicates of a coverage world and gather tidy results.
+
+``simulate(config, replicates, seed, jobs)`` runs replicate i from the
+SeedSequence child i of ``seed`` (results do not depend on ``jobs``), in
+parallel with joblib's loky backend when ``jobs != 1``, and returns one row
+per replicate (:data:`RUN_COLUMNS`; the coverage curves are list columns)
+plus, on request, a per-step trace of every agent and the links
+(:data:`TRACE_COLUMNS`). :func:`run_once` is the unit of work of a GA
+evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from abm.coverage.config import Config, load_config
+from abm.coverage.kernels.state import (
+    C_BELOW,
+    C_CAPTURE_STEP,
+    C_CAUGHT,
+    C_FOLLOWER,
+    C_QOS,
+    C_RECEIVER_STEPS,
+    C_RELAY_EVADER_STEP,
+    C_RELAY_TARGET_STEP,
+    C_STALLED,
+    C_TARGET_STEP,
+    C_TRANSFERS,
+    C_VIOLATION_STATES,
+    C_VIOLATIONS,
+    KIND_NAMES,
+    MODE_NAMES,
+    R_SINR_MIN,
+)
+from abm.coverage.kernels.step import run_coverage
+from abm.coverage.world import World, build_world
+from abm.seeding import as_seed_sequence, child
+from abm.stats import mean_se
+
+#: Columns of the per-replicate table, with units.
+RUN_COLUMNS = {
+    "seed": "root seed of the whole coverage call (entropy of its SeedSequence)",
+    "replicate": "replicate index; its SeedSequence is child(seed, replicate)",
+    "config_hash": "12 hex digits identifying the resolved config and gains",
+    "name": "config name",
+    "team": "heterogeneous or homogeneous",
+    "power_control": "whether power control (and the QoS return) was on",
+    "shadowing": "gain form: multiplicative or additive",
+    "relays": "N_c (relay-role agents of the homogeneous team)",
+    "sensors": "N_s",
+    "manipulators": "N_m",
+    "agents": "N = N_c + N_s + N_m",
+    "steps": "steps simulated",
+    "duration_s": "simulated time, s",
+    "free_cells": "free coverage cells of the workspace",
+    "coverage": "share of free cells ever inside a ground agent's field of view, at the end",
+    "coverage_instant": "time-averaged share of free cells inside the union of the fields of view",
+    "relay_coverage": "share of free cells ever under a relay camera (NaN for the homogeneous team)",
+    "connectivity_violations": "(state, agent) pairs off the connected network, summed over the states",
+    "violation_states": "states with at least one violation",
+    "sinr_min_db": "lowest SINR over every receiver and step, dB",
+    "sinr_below_fraction": "share of receiver-steps with SINR below the threshold T",
+    "qos_fraction": "share of receiver-steps spent driving back toward the relay (SINR below T)",
+    "consensus_transfers": "reassignments made by Algorithm 1",
+    "follower_fraction": "share of relay-steps in follower mode",
+    "stalled_steps": "agent-steps the connectivity or obstacle filter cut to standstill",
+    "evader_captured": "whether a sensor captured the evader",
+    "capture_time_s": "time of the capture, s (NaN if none)",
+    "target_reached": "whether a manipulator's end effector reached D",
+    "target_time_s": "time D was first reached, s (NaN if never)",
+    "manipulators_caught": "manipulators the evader disabled",
+    "relay_saw_evader_s": "first detection of the evader by a relay camera, s (NaN if none)",
+    "relay_saw_target_s": "first detection of D by a relay camera, s (NaN if none)",
+    "target_x_m": "position of the target D, m",
+    "target_y_m": "likewise, m",
+    "curve_interval_s": "sampling interval of the coverage curves, s",
+    "coverage_curve": "coverage at t = 0, dt_c, 2 dt_c, ... (list; dt_c = curve_interval_s)",
+    "coverage_instant_curve": "share of free cells seen at those instants (list)",
+}
+
+#: Columns of the trace table (``--trace``).
+TRACE_COLUMNS = {
+    "replicate": "replicate index",
+    "step": "step index (0-based); positions are those after the step",
+    "time_s": "(step + 1) * dt_s, s",
+    "kind": "base, relay, sensor, manipulator or evader",
+    "agent_id": "agent index (relays first, then sensors, manipulators); -1 the base, N the evader",
+    "x_m": "position, m from the workspace's corner",
+    "y_m": "likewise, m",
+    "heading_rad": "heading of a bicycle, rad (0 for holonomic relays, the base and the evader)",
+    "speed_m_s": "planar speed after the step, m/s",
+    "mode": ("mode during the step (relays: spring_mass, follower; ground agents: spring, search, "
+             "pursuit, manipulate, qos, hold, disabled; evader: orbit, flee, chase, captured; "
+             "base: fixed)"),
+    "relay": "the relay a sensor or manipulator is assigned to during the step (-1 otherwise)",
+    "sinr_db": "SINR of a sensor or manipulator during the step, dB (NaN otherwise)",
+    "power_w": "transmit power of a relay during the step, W (NaN otherwise)",
+    "links": ("agent ids linked during the step: Gabriel neighbours of a relay or the base "
+              "(-1 = base), the relay of a ground agent"),
+}
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one run yields, before it is turned into a table row."""
+
+    coverage: float
+    coverage_instant: float
+    relay_coverage: float
+    violations: int
+    violation_states: int
+    sinr_min_db: float
+    sinr_below_fraction: float
+    qos_fraction: float
+    transfers: int
+    follower_fraction: float
+    stalled: int
+    capture_step: int
+    target_step: int
+    caught: int
+    relay_evader_step: int
+    relay_target_step: int
+    target: tuple[float, float]
+    free_cells: int
+    curves: np.ndarray  # int64[steps + 1, 3]
+
+
+def outcome(world: World) -> RunOutcome:
+    """Summarise a world that has been run."""
+    c = world.counters
+    free = max(world.free_cells, 1)
+    rs = max(int(c[C_RECEIVER_STEPS]), 1)
+    s = world.settings
+    return RunOutcome(
+        coverage=float(world.curves[-1, 0] / free),
+        coverage_instant=float(world.curves[:, 1].mean() / free),
+        relay_coverage=math.nan if s.homogeneous else float(world.curves[-1, 2] / free),
+        violations=int(c[C_VIOLATIONS]), violation_states=int(c[C_VIOLATION_STATES]),
+        sinr_min_db=float(world.results[R_SINR_MIN]) if c[C_RECEIVER_STEPS] else math.nan,
+        sinr_below_fraction=float(c[C_BELOW] / rs), qos_fraction=float(c[C_QOS] / rs),
+        transfers=int(c[C_TRANSFERS]),
+        follower_fraction=float(c[C_FOLLOWER] / max(s.steps * s.n_hub, 1)),
+        stalled=int(c[C_STALLED]), capture_step=int(c[C_CAPTURE_STEP]),
+        target_step=int(c[C_TARGET_STEP]), caught=int(c[C_CAUGHT]),
+        relay_evader_step=int(c[C_RELAY_EVADER_STEP]),
+        relay_target_step=int(c[C_RELAY_TARGET_STEP]),
+        target=world.target, free_cells=int(world.free_cells), curves=world.curves.copy(),
+    )
+
+
+def run_world(world: World) -> RunOutcome:
+    """Run a freshly built world to its end (in place) and summarise it."""
+    run_coverage(*world.kernel_args())
+    return outcome(world)
+
+
+def run_once(config: Config, seed) -> RunOutcome:
+    """Build and run one world: the unit of work of a GA evaluation."""
+    return run_world(build_world(config, seed))
+
+
+def warm_kernels() -> None:
+    """Compile (or load from numba's cache) the kernel once in this process."""
+    cfg = load_config(None, {"duration_s": 0.3, "team.sensors": 1, "team.manipulators": 1,
+                             "team.relays": 2})
+    run_world(build_world(cfg, 0, trace=True))
+
+
+def _time(step: int, dt: float) -> float:
+    return (step + 1) * dt if step >= 0 else math.nan
+
+
+def _row(config: Config, root_entropy: int, replicate: int, out: RunOutcome) -> dict:
+    c = config
+    dt = c["dt_s"]
+    every = max(1, round(c["output.curve_interval_s"] / dt))
+    idx = np.arange(0, c.steps + 1, every)
+    free = max(out.free_cells, 1)
+    return {
+        "seed": root_entropy,
+        "replicate": replicate,
+        "config_hash": c.config_hash(),
+        "name": c["name"],
+        "team": c["team.kind"],
+        "power_control": bool(c["radio.power_control"]),
+        "shadowing": c["radio.shadowing"],
+        "relays": int(c["team.relays"]),
+        "sensors": int(c["team.sensors"]),
+        "manipulators": int(c["team.manipulators"]),
+        "agents": c.agents,
+        "steps": c.steps,
+        "duration_s": c.steps * dt,
+        "free_cells": out.free_cells,
+        "coverage": out.coverage,
+        "coverage_instant": out.coverage_instant,
+        "relay_coverage": out.relay_coverage,
+        "connectivity_violations": out.violations,
+        "violation_states": out.violation_states,
+        "sinr_min_db": out.sinr_min_db,
+        "sinr_below_fraction": out.sinr_below_fraction,
+        "qos_fraction": out.qos_fraction,
+        "consensus_transfers": out.transfers,
+        "follower_fraction": out.follower_fraction,
+        "stalled_steps": out.stalled,
+        "evader_captured": out.capture_step >= 0,
+        "capture_time_s": _time(out.capture_step, dt),
+        "target_reached": out.target_step >= 0,
+        "target_time_s": _time(out.target_step, dt),
+        "manipulators_caught": out.caught,
+        "relay_saw_evader_s": _time(out.relay_evader_step, dt),
+        "relay_saw_target_s": _time(out.relay_target_step, dt),
+        "target_x_m": float(out.target[0]),
+        "target_y_m": float(out.target[1]),
+        "curve_interval_s": every * dt,
+        "coverage_curve": (out.curves[idx, 0] / free).tolist(),
+        "coverage_instant_curve": (out.curves[idx, 1] / free).tolist(),
+    }
+
+
+TRACE_KINDS = ("base", *KIND_NAMES, "evader")
+TRACE_MODES = (*MODE_NAMES, "fixed")
+
+
+def trace_frame(world: World, replicate: int) -> pd.DataFrame:
+    """The trace of a world run with ``trace=True``: one row per step and agent (the base
+    first, then agents 0..N-1, then the evader), with the links as a list column."""
+    import pyarrow as pa
+
+    s = world.settings
+    n, nh = s.n, s.n_hub
+    steps = world.tr_f.shape[0]
+    rows = n + 2  # base, agents, evader
+    kinds = world.ai[:, 0]
+    step = np.repeat(np.arange(steps), rows)
+    agent_id = np.tile(np.concatenate([[-1], np.arange(n), [n]]), steps)
+    kind = np.tile(np.concatenate([[0], kinds + 1, [len(TRACE_KINDS) - 1]]), steps)
+    f = world.tr_f
+    xs = np.empty((steps, rows), np.float64)
+    ys = np.empty((steps, rows), np.float64)
+    xs[:, 0], ys[:, 0] = s.base_x, s.base_y
+    xs[:, 1:], ys[:, 1:] = f[:, :, 0], f[:, :, 1]
+    head = np.zeros((steps, rows))
+    head[:, 1:n + 1] = f[:, :n, 2]
+    bodies = world.ai[:, 1]
+    head[:, 1:n + 1][:, bodies == 0] = 0.0
+    speed = np.zeros((steps, rows))
+    speed[:, 1:] = f[:, :, 3]
+    mode = np.full((steps, rows), len(TRACE_MODES) - 1, np.int64)
+    mode[:, 1:] = world.tr_i[:, :, 0]
+    relay = np.full((steps, rows), -1, np.int64)
+    relay[:, 1:n + 1] = world.tr_i[:, :n, 1]
+    sinr = np.full((steps, rows), np.nan)
+    sinr[:, 1:n + 1] = world.tr_sinr
+    power = np.full((steps, rows), np.nan)
+    power[:, 1:nh + 1] = world.tr_power
+    # links: Gabriel edges both ways for base and relays, the relay for ground agents
+    e = world.tr_edges
+    ne = world.tr_ne
+    valid = np.arange(e.shape[1])[None, :] < ne[:, None]
+    t_e, k_e = np.nonzero(valid)
+    a = e[t_e, k_e, 0].astype(np.int64)
+    b = e[t_e, k_e, 1].astype(np.int64)
+    lt = np.concatenate([t_e, t_e, np.repeat(np.arange(steps), n - nh)])
+    lrow = np.concatenate([a + 1, b + 1, np.tile(np.arange(nh, n) + 1, steps)])
+    lval = np.concatenate([b, a, relay[:, nh + 1:n + 1].ravel()])
+    gidx = lt * rows + lrow
+    order = np.lexsort((lval, gidx))
+    counts = np.bincount(gidx, minlength=steps * rows)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    links = pa.ListArray.from_arrays(pa.array(offsets), pa.array(lval[order], pa.int32()))
+    dt = s.dt
+    df = pd.DataFrame({
+        "replicate": replicate,
+        "step": step,
+        "time_s": (step + 1) * dt,
+        "kind": pd.Categorical.from_codes(kind, categories=list(TRACE_KINDS)),
+        "agent_id": agent_id,
+        "x_m": xs.ravel(),
+        "y_m": ys.ravel(),
+        "heading_rad": head.ravel(),
+        "speed_m_s": speed.ravel(),
+        "mode": pd.Categorical.from_codes(mode.ravel(), categories=list(TRACE_MODES)),
+        "relay": relay.ravel(),
+        "sinr_db": sinr.ravel(),
+        "power_w": power.ravel(),
+        "links": links.to_pandas().to_numpy(),
+    })
+    return df
+
+
+def _replicate(config: Config, root: np.random.SeedSequence, i: int, trace: bool):
+    world = build_world(config, child(root, i), trace=trace)
+    out = run_world(world)
+    return _row(config, int(root.entropy), i, out), (trace_frame(world, i) if trace else None)
+
+
+@dataclass
+class SimulationResult:
+    """Per-replicate rows and, if recorded, the trace."""
+
+    runs: pd.DataFrame
+    trace: pd.DataFrame | None
+    config: Config
+    seed: int
+
+    def summary(self) -> dict:
+        return summarize(self.runs, self.config)
+
+
+def _clean(x):
+    """NaN and inf as None, so that the summary is valid JSON."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def summarize(runs: pd.DataFrame, config: Config) -> dict:
+    """Mean and standard error per metric over the replicates (NaN/inf become None)."""
+    def ms(col):
+        v = runs[col].to_numpy(dtype=float)
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            return {"mean": None, "se": None, "n": 0}
+        return mean_se(v)
+
+    cap = runs["evader_captured"].to_numpy(dtype=bool)
+    tgt = runs["target_reached"].to_numpy(dtype=bool)
+    out = {
+        "replicates": int(len(runs)),
+        "agents": config.agents,
+        "steps": config.steps,
+        "coverage": ms("coverage"),
+        "coverage_instant": ms("coverage_instant"),
+        "relay_coverage": ms("relay_coverage"),
+        "connectivity_violations": int(runs["connectivity_violations"].sum()),
+        "sinr_threshold_db": float(config["radio.threshold_db"]),
+        "sinr_min_db": ms("sinr_min_db"),
+        "sinr_below_fraction": ms("sinr_below_fraction"),
+        "qos_fraction": ms("qos_fraction"),
+        "evader_captured": float(cap.mean()),
+        "capture_time_s": ms("capture_time_s"),
+        "target_reached": float(tgt.mean()),
+        "target_time_s": ms("target_time_s"),
+        "manipulators_caught": ms("manipulators_caught"),
+    }
+    return _clean(out)
+
+
+def simulate(config: Config, replicates: int = 10, seed=0, jobs: int = 1,
+             trace: bool = False, progress: bool | None = None) -> SimulationResult:
+    """Run ``replicates`` seeded replicates of ``config``.
+
+    ``seed``: non-negative int (or SeedSequence); ``jobs``: worker processes
+    (-1 for all cores); ``trace``: also record every agent per step;
+    ``progress``: a tqdm bar on stderr (None: only on a terminal).
+    """
+    from joblib import Parallel, delayed
+    from tqdm.auto import tqdm
+
+    if replicates < 1:
+        raise ValueError(f"replicates must be at least 1, got {replicates}")
+    root = as_seed_sequence(seed)
+    warm_kernels()
+    bar = tqdm(total=replicates, desc=f"coverage {config['name']}", unit="run",
+               disable=None if progress is None else not progress, leave=False)
+    results = []
+    if jobs == 1:
+        for i in range(replicates):
+            results.append(_replicate(config, root, i, trace))
+            bar.update()
+    else:
+        par = Parallel(n_jobs=jobs, backend="loky", return_as="generator")
+        for res in par(delayed(_replicate)(config, root, i, trace) for i in range(replicates)):
+            results.append(res)
+            bar.update()
+    bar.close()
+    runs = pd.DataFrame([r[0] for r in results], columns=list(RUN_COLUMNS))
+    tr = pd.concat([r[1] for r in results], ignore_index=True) if trace else None
+    return SimulationResult(runs=runs, trace=tr, config=config, seed=int(root.entropy))

@@ -1,0 +1,416 @@
+"""Build a coverage world from a config (paper section 3): obstacles as segment
+arrays with a lookup grid, the free-cell raster, the initial placement, and
+every state array, allocated once. shapely is used here, never in a kernel.
+
+Seeding (DESIGN.md section 4): a world's root SeedSequence has children
+0 (the set-up stream: the target D, the evader's start, the agents' start
+positions, headings and search headings, drawn in that order), (1, a)
+(agent a's decision stream: detections and search steps) and (2, a) (agent
+a's radio stream: the shadowing of the links it receives on). Every draw is
+PCG32 (:mod:`abm.rng`).
+
+Initial state (eq. conn): relays uniformly at random within
+``team.start_radius_m`` of the base station, each within the backbone range
+of the base or of a relay placed before it (so the backbone starts
+connected); ground agents likewise, each within its link range of some
+relay and assigned to the nearest (paper section 2.2); all at rest, random
+headings. The homogeneous team uses the same positions rule with its own
+(shorter) ranges.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from abm.coverage.config import Config, epsilon, ranges, step_count
+from abm.coverage.kernels.state import (
+    BICYCLE,
+    BODY,
+    C_CAPTURE_STEP,
+    C_RELAY_EVADER_STEP,
+    C_RELAY_TARGET_STEP,
+    C_TARGET_STEP,
+    E_MODE,
+    E_X,
+    E_Y,
+    HOLONOMIC,
+    KIND,
+    M_ORBIT,
+    M_SEARCH,
+    M_SPRING_MASS,
+    MANIPULATOR,
+    MODE,
+    N_AF,
+    N_AI,
+    N_COUNTERS,
+    N_EV,
+    N_RESULTS,
+    PARENT,
+    PSI,
+    PX,
+    PY,
+    RELAY,
+    SENSOR,
+    TH,
+    VX,
+    VY,
+    Settings,
+    V,
+    X,
+    Y,
+)
+from abm.errors import ConfigError
+from abm.rng import PCG32, stream_from_seedseq, streams_array
+from abm.seeding import as_seed_sequence, child
+
+#: placement attempts before giving up on a crowded start disk
+MAX_TRIES = 100_000
+#: the backbone and leaf grids have at most this many cells per side
+MAX_GRID = 256
+
+
+@dataclass
+class World:
+    """All state of one run, as :func:`abm.coverage.kernels.step.run_coverage` takes it."""
+
+    config: Config
+    settings: Settings
+    gains: np.ndarray  # float64, schema order (abm.coverage.gains)
+    af: np.ndarray  # float64[n, N_AF] agents
+    ai: np.ndarray  # int64[n, N_AI]
+    ev: np.ndarray  # float64[N_EV] the evader
+    power: np.ndarray  # float64[n_hub] transmit power, W
+    shadow: np.ndarray  # float64[n_hub, n_leaf] shadowing of relay -> receiver, dB
+    shadow_step: np.ndarray  # int64[n_hub, n_leaf] step it was last updated
+    segs: np.ndarray  # float64[M, 4] walls (rows 0-3), then obstacle edges
+    sg_start: np.ndarray  # int64 CSR: segments within laser range of each grid cell
+    sg_items: np.ndarray
+    stamp: np.ndarray  # int32[ncy, ncx] last state that saw each cell (-1 never)
+    free: np.ndarray  # uint8[ncy, ncx] 1 for a free cell
+    rstamp: np.ndarray  # int32[ncy, ncx] the same for the relays' cameras
+    astreams: np.ndarray  # uint64[n, 2] decision streams
+    rstreams: np.ndarray  # uint64[n, 2] radio streams
+    counters: np.ndarray  # int64[N_COUNTERS]
+    results: np.ndarray  # float64[N_RESULTS]
+    curves: np.ndarray  # int64[steps + 1, 3]
+    tr_f: np.ndarray  # float32[T, n + 1, 4] x, y, heading, speed (row n: the evader)
+    tr_i: np.ndarray  # int16[T, n + 1, 2] mode, relay
+    tr_sinr: np.ndarray  # float32[T, n] dB (NaN for relays)
+    tr_power: np.ndarray  # float32[T, n_hub] W
+    tr_edges: np.ndarray  # int16[T, cap, 2] backbone Gabriel edges (-1: base station)
+    tr_ne: np.ndarray  # int32[T] edges per step
+    target: tuple[float, float]
+    free_cells: int
+    seed_entropy: int
+    seed_spawn_key: tuple = field(default=())
+
+    KERNEL_ARGS = ("settings", "gains", "af", "ai", "ev", "power", "shadow", "shadow_step",
+                   "segs", "sg_start", "sg_items", "stamp", "free", "rstamp", "astreams",
+                   "rstreams", "counters", "results", "curves", "tr_f", "tr_i", "tr_sinr",
+                   "tr_power", "tr_edges", "tr_ne")
+
+    def kernel_args(self) -> tuple:
+        """The arguments of :func:`abm.coverage.kernels.step.run_coverage`, in order."""
+        return tuple(getattr(self, a) for a in self.KERNEL_ARGS)
+
+    @property
+    def n(self) -> int:
+        return self.settings.n
+
+    @property
+    def n_hub(self) -> int:
+        return self.settings.n_hub
+
+
+# --------------------------------------------------------------- geometry --
+def wall_segments(width: float, height: float) -> np.ndarray:
+    """The workspace's four walls as segments (rows of x0, y0, x1, y1)."""
+    return np.array([[0.0, 0.0, width, 0.0], [width, 0.0, width, height],
+                     [width, height, 0.0, height], [0.0, height, 0.0, 0.0]])
+
+
+def obstacle_segments(config: Config) -> np.ndarray:
+    """Walls, then every obstacle polygon's edges (closed rings), float64[M, 4]."""
+    rows = [wall_segments(config["workspace.width_m"], config["workspace.height_m"])]
+    for poly in config.obstacles.values():
+        p = np.asarray(poly, dtype=np.float64)
+        q = np.roll(p, -1, axis=0)
+        rows.append(np.column_stack([p, q]))
+    return np.vstack(rows)
+
+
+def grid_shape(width: float, height: float, cell: float) -> tuple[float, int, int]:
+    """(cell, nx, ny) of a bucket grid of side >= ``cell`` and at most MAX_GRID per side."""
+    cell = max(cell, max(width, height) / MAX_GRID)
+    return cell, max(1, math.ceil(width / cell)), max(1, math.ceil(height / cell))
+
+
+def segment_grid(segs: np.ndarray, width: float, height: float, reach: float):
+    """CSR lists of the segments within ``reach`` of each grid cell (shapely distances).
+
+    Returns (cell side, nx, ny, starts, items); an agent in a cell then finds
+    every edge its ray fan or its next step can touch.
+    """
+    import shapely
+
+    cell, nx, ny = grid_shape(width, height, reach)
+    xs = np.arange(nx) * cell
+    ys = np.arange(ny) * cell
+    gx, gy = np.meshgrid(xs, ys)
+    boxes = shapely.box(gx.ravel(), gy.ravel(), gx.ravel() + cell, gy.ravel() + cell)
+    lines = shapely.linestrings(segs.reshape(-1, 2, 2))
+    near = shapely.distance(boxes[:, None], lines[None, :]) <= reach * (1.0 + 1e-9)
+    counts = near.sum(axis=1)
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    items = np.nonzero(near)[1].astype(np.int64)
+    return cell, nx, ny, starts, items
+
+
+def free_raster(config: Config) -> np.ndarray:
+    """uint8[ny, nx]: 1 where the cell centre lies in the workspace and outside every
+    obstacle (shapely.contains_xy on the union of the polygons)."""
+    import shapely
+
+    w, h, c = config["workspace.width_m"], config["workspace.height_m"], config["coverage.cell_m"]
+    nx, ny = math.ceil(w / c), math.ceil(h / c)
+    cx = (np.arange(nx) + 0.5) * c
+    cy = (np.arange(ny) + 0.5) * c
+    gx, gy = np.meshgrid(cx, cy)
+    free = (gx <= w) & (gy <= h)
+    if config.obstacles:
+        union = shapely.union_all([shapely.Polygon(p) for p in config.obstacles.values()])
+        free &= ~shapely.contains_xy(union, gx, gy)
+    return free.astype(np.uint8)
+
+
+def make_settings(config: Config, target: tuple[float, float], trace: bool) -> Settings:
+    """The kernel's scalar settings."""
+    v = config.values
+    r = ranges(v, config.gains)
+    w, h = v["workspace.width_m"], v["workspace.height_m"]
+    hom = config.homogeneous
+    sg_cell, sgx, sgy = grid_shape(w, h, v["laser.range_m"])
+    bg_cell, bgx, bgy = grid_shape(w, h, r["backbone"])
+    nhub = int(v["team.relays"])
+    return Settings(
+        steps=step_count(v), dt=float(v["dt_s"]), width=float(w), height=float(h),
+        base_x=float(v["base.x_m"]), base_y=float(v["base.y_m"]),
+        centre_x=float(v["target.x_m"]), centre_y=float(v["target.y_m"]),
+        target_x=float(target[0]), target_y=float(target[1]),
+        grasp_tol=float(v["target.grasp_tolerance_m"]),
+        n_hub=nhub, n=config.agents, homogeneous=hom,
+        r_backbone=float(r["backbone"]), r_leaf=float(r["leaf"]), r_rest=float(r["rest"]),
+        r_inner=float(r["inner"]), r_s=float(v["comm.ground_range_m"]), eps=float(epsilon(v)),
+        consensus=bool(v["consensus.enabled"]),
+        relay_vmax=float(v["relay.max_speed_m_s"]), relay_amax=float(v["relay.max_accel_m_s2"]),
+        relay_view=float(v["relay.view_radius_m"]), relay_sigma=float(v["relay.camera_sigma_m"]),
+        relay_avoid=bool(v["relay.avoid_obstacles"]),
+        hub_vmax=float(v["sensor.max_speed_m_s"] if hom else v["relay.max_speed_m_s"]),
+        sensor_vmax=float(v["sensor.max_speed_m_s"]),
+        manip_vmax=float(v["manipulator.max_speed_m_s"]),
+        reach=math.hypot(v["manipulator.link1_m"], v["manipulator.link2_m"]),
+        wheelbase=float(v["ground.wheelbase_m"]), servo=float(v["ground.servo_gain_1_s"]),
+        steer_max=float(v["ground.max_steer_rad"]),
+        view_range=float(v["vision.range_m"]), view_min=float(v["vision.min_range_m"]),
+        view_half=float(v["vision.half_angle_rad"]),
+        view_cos=math.cos(v["vision.half_angle_rad"]), view_sigma=float(v["vision.sigma_m"]),
+        laser_range=float(v["laser.range_m"]), laser_min=float(v["laser.min_range_m"]),
+        rays=int(v["laser.rays"]), clearance=float(v["laser.clearance_m"]),
+        evader_on=bool(v["evader.enabled"]), evader_speed=float(v["evader.speed_m_s"]),
+        orbit_r=float(v["evader.orbit_radius_m"]), sense_r=float(v["evader.sense_radius_m"]),
+        leash=float(v["evader.leash_m"]), catch_r=float(v["evader.catch_radius_m"]),
+        power_control=bool(v["radio.power_control"]),
+        additive=v["radio.shadowing"] == "additive",
+        beta=float(v["radio.path_loss_exponent"]), l0=float(v["radio.reference_distance_m"]),
+        gain_k=float(v["radio.gain_constant"]), sigma_db=float(v["radio.shadowing_sigma_db"]),
+        decorrelation=float(v["radio.shadowing_decorrelation_m"]),
+        psi0=float(v["radio.additive_median_w"]),
+        threshold_lin=10.0 ** (v["radio.threshold_db"] / 10.0),
+        threshold_db=float(v["radio.threshold_db"]),
+        pmax=float(v["radio.max_power_w"]), pmin=float(v["radio.max_power_w"]) * 1e-9,
+        noise=float(v["radio.noise_w"]), lmin=float(v["radio.min_distance_m"]),
+        pc_iters=int(v["radio.iterations"]),
+        cell=float(v["coverage.cell_m"]),
+        ncx=math.ceil(w / v["coverage.cell_m"]), ncy=math.ceil(h / v["coverage.cell_m"]),
+        sg_cell=float(sg_cell), sgx=sgx, sgy=sgy, bg_cell=float(bg_cell), bgx=bgx, bgy=bgy,
+        record_trace=bool(trace),
+    )
+
+
+# -------------------------------------------------------------- placement --
+class _Placer:
+    """Rejection sampling of points from the set-up stream (uniform in a disk)."""
+
+    def __init__(self, stream: PCG32, config: Config, segs: np.ndarray):
+        import shapely
+
+        self.rng = stream
+        self.w = config["workspace.width_m"]
+        self.h = config["workspace.height_m"]
+        self.clear = max(config["laser.clearance_m"], 1e-6)
+        polys = [shapely.Polygon(p) for p in config.obstacles.values()]
+        self.union = shapely.union_all(polys) if polys else None
+
+    def ok(self, x: float, y: float) -> bool:
+        import shapely
+
+        c = self.clear
+        if not (c <= x <= self.w - c and c <= y <= self.h - c):
+            return False
+        if self.union is None:
+            return True
+        return self.union.distance(shapely.Point(x, y)) > c
+
+    def in_disk(self, cx: float, cy: float, radius: float) -> tuple[float, float]:
+        ang = 2.0 * math.pi * self.rng.uniform()
+        r = radius * math.sqrt(self.rng.uniform())
+        return cx + r * math.cos(ang), cy + r * math.sin(ang)
+
+
+def place_agents(config: Config, placer: _Placer) -> tuple[np.ndarray, np.ndarray]:
+    """Start positions (n, 2) and the leaves' relays (nearest relay), from the set-up stream."""
+    v = config.values
+    r = ranges(v, config.gains)
+    bx, by = v["base.x_m"], v["base.y_m"]
+    start = v["team.start_radius_m"]
+    nhub = int(v["team.relays"])
+    n = config.agents
+    pos = np.zeros((n, 2))
+    rb2 = (0.999 * r["backbone"]) ** 2
+    rl2 = (0.999 * r["leaf"]) ** 2
+    for a in range(n):
+        hub = a < nhub
+        for _ in range(MAX_TRIES):
+            x, y = placer.in_disk(bx, by, start)
+            if not placer.ok(x, y):
+                continue
+            if hub:
+                anchors = np.vstack([[bx, by], pos[:a]])
+                lim = rb2
+            else:
+                anchors = pos[:nhub]
+                lim = rl2
+            if np.min(np.sum((anchors - (x, y)) ** 2, axis=1)) <= lim:
+                break
+        else:
+            raise ConfigError(f"team.start_radius_m = {start}: could not place agent {a} "
+                              f"connected and clear of obstacles in {MAX_TRIES} tries")
+        pos[a] = (x, y)
+    d2 = np.sum((pos[nhub:, None, :] - pos[None, :nhub, :]) ** 2, axis=2)
+    parents = np.argmin(d2, axis=1) if n > nhub else np.zeros(0, np.int64)
+    return pos, parents.astype(np.int64)
+
+
+def place_target(config: Config, placer: _Placer) -> tuple[float, float]:
+    """D, uniformly within target.region_radius_m of c_varsigma and clear of obstacles."""
+    cx, cy, rad = config["target.x_m"], config["target.y_m"], config["target.region_radius_m"]
+    for _ in range(MAX_TRIES):
+        x, y = placer.in_disk(cx, cy, rad)
+        if placer.ok(x, y):
+            return x, y
+    raise ConfigError(f"target.region_radius_m = {rad}: no free place for the target D "
+                      f"near ({cx}, {cy})")
+
+
+def place_evader(config: Config, placer: _Placer, target) -> tuple[float, float]:
+    """The evader starts on its orbit around D at a random phase (a free point)."""
+    r = config["evader.orbit_radius_m"]
+    for _ in range(MAX_TRIES):
+        ang = 2.0 * math.pi * placer.rng.uniform()
+        x, y = target[0] + r * math.cos(ang), target[1] + r * math.sin(ang)
+        if placer.ok(x, y):
+            return x, y
+    return target
+
+
+# ------------------------------------------------------------------ world --
+def build_world(config: Config, seed=None, trace: bool = False, initial: dict | None = None) -> World:
+    """Allocate and initialise the whole state of one run.
+
+    ``seed``: int or SeedSequence (the run's root); ``trace``: record every
+    agent per step. ``initial`` (tests: adversarial starts) may replace any of
+    ``positions`` (n, 2), ``velocities`` (n, 2), ``headings`` (n,),
+    ``parents`` (n_leaf,) and ``evader`` (2,) after the random placement.
+    """
+    root = as_seed_sequence(seed)
+    v = config.values
+    segs = obstacle_segments(config)
+    placer = _Placer(PCG32(*stream_from_seedseq(child(root, 0))), config, segs)
+    target = place_target(config, placer)
+    evader = place_evader(config, placer, target)
+    pos, parents = place_agents(config, placer)
+    n = config.agents
+    nhub = int(v["team.relays"])
+    nleaf = n - nhub
+    headings = np.array([2.0 * math.pi * placer.rng.uniform() - math.pi for _ in range(n)])
+    psis = np.array([2.0 * math.pi * placer.rng.uniform() - math.pi for _ in range(n)])
+    vel = np.zeros((n, 2))
+    if initial:
+        unknown = set(initial) - {"positions", "velocities", "headings", "parents", "evader"}
+        if unknown:
+            raise ValueError(f"unknown initial keys {sorted(unknown)}")
+        pos = np.array(initial.get("positions", pos), dtype=np.float64).reshape(n, 2)
+        vel = np.array(initial.get("velocities", vel), dtype=np.float64).reshape(n, 2)
+        headings = np.array(initial.get("headings", headings), dtype=np.float64).reshape(n)
+        parents = np.array(initial.get("parents", parents), dtype=np.int64).reshape(nleaf)
+        evader = tuple(float(c) for c in initial.get("evader", evader))
+    s = make_settings(config, target, trace)
+    hom = config.homogeneous
+    af = np.zeros((n, N_AF))
+    ai = np.zeros((n, N_AI), np.int64)
+    af[:, X] = pos[:, 0]
+    af[:, Y] = pos[:, 1]
+    af[:, PX] = pos[:, 0]
+    af[:, PY] = pos[:, 1]
+    af[:, TH] = headings
+    af[:, PSI] = psis
+    kinds = np.array([RELAY] * nhub + [SENSOR] * int(v["team.sensors"])
+                     + [MANIPULATOR] * int(v["team.manipulators"]), np.int64)
+    ai[:, KIND] = kinds
+    ai[:, BODY] = BICYCLE
+    if not hom:
+        ai[:nhub, BODY] = HOLONOMIC
+        af[:nhub, VX] = vel[:nhub, 0]
+        af[:nhub, VY] = vel[:nhub, 1]
+    bic = ai[:, BODY] == BICYCLE
+    # a bicycle's planar velocity lies along its heading: keep the given speed's projection
+    speed = vel[:, 0] * np.cos(headings) + vel[:, 1] * np.sin(headings)
+    af[bic, V] = speed[bic]
+    af[bic, VX] = speed[bic] * np.cos(headings[bic])
+    af[bic, VY] = speed[bic] * np.sin(headings[bic])
+    ai[:, PARENT] = -1
+    ai[nhub:, PARENT] = parents
+    ai[:nhub, MODE] = M_SPRING_MASS
+    ai[nhub:, MODE] = M_SEARCH
+    ev = np.zeros(N_EV)
+    ev[E_X], ev[E_Y] = evader
+    ev[E_MODE] = M_ORBIT
+    sg_cell, _, _, sg_start, sg_items = segment_grid(
+        segs, v["workspace.width_m"], v["workspace.height_m"], v["laser.range_m"])
+    assert sg_cell == s.sg_cell
+    free = free_raster(config)
+    steps = s.steps
+    tt = steps if trace else 0
+    counters = np.zeros(N_COUNTERS, np.int64)
+    for c in (C_CAPTURE_STEP, C_TARGET_STEP, C_RELAY_EVADER_STEP, C_RELAY_TARGET_STEP):
+        counters[c] = -1
+    pmax = v["radio.max_power_w"]
+    return World(
+        config=config, settings=s, gains=config.gains.copy(), af=af, ai=ai, ev=ev,
+        power=np.full(nhub, s.pmin if v["radio.power_control"] else pmax),
+        shadow=np.zeros((nhub, nleaf)), shadow_step=np.full((nhub, nleaf), -2, np.int64),
+        segs=segs, sg_start=sg_start, sg_items=sg_items,
+        stamp=np.full(free.shape, -1, np.int32), free=free,
+        rstamp=np.full(free.shape, -1, np.int32),
+        astreams=streams_array([stream_from_seedseq(child(root, 1, a)) for a in range(n)]),
+        rstreams=streams_array([stream_from_seedseq(child(root, 2, a)) for a in range(n)]),
+        counters=counters, results=np.zeros(N_RESULTS), curves=np.zeros((steps + 1, 3), np.int64),
+        tr_f=np.zeros((tt, n + 1, 4), np.float32), tr_i=np.zeros((tt, n + 1, 2), np.int16),
+        tr_sinr=np.zeros((tt, n), np.float32), tr_power=np.zeros((tt, nhub), np.float32),
+        tr_edges=np.zeros((tt, 3 * (nhub + 1) + 3, 2), np.int16), tr_ne=np.zeros(tt, np.int32),
+        target=target, free_cells=int(free.sum()), seed_entropy=int(root.entropy),
+        seed_spawn_key=tuple(root.spawn_key),
+    )
