@@ -178,15 +178,16 @@ def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
 
 
 def bicycle_arc(x, y, th, v, gamma, wheelbase, dt):
+    if v == 0.0:
+        return x, y, th
     w = v * math.tan(gamma) / wheelbase
     dth = w * dt
+    th1 = wrap(th + dth)
     if abs(dth) < 1e-12:
         mid = th + 0.5 * dth
-        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), wrap(th + dth)
+        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th1
     rad = v / w
-    th1 = th + dth
-    return (x + rad * (math.sin(th1) - math.sin(th)), y - rad * (math.cos(th1) - math.cos(th)),
-            wrap(th1))
+    return x + rad * (math.sin(th1) - math.sin(th)), y - rad * (math.cos(th1) - math.cos(th)), th1
 
 
 def planar_to_bicycle(wx, wy, th, vmax, wheelbase, k, gmax):
@@ -346,15 +347,13 @@ class _Run:
     def radio_step(self, t):
         s = self.s
         nh = s.n_hub
-        rl2 = s.r_leaf * s.r_leaf
         rs2 = s.r_s * s.r_s
-        links = []  # per receiver: (tx, a, s_add, [(j, a, s_add)...])
+        links = []  # per receiver: ((tx, a, s_add), [(j, a, s_add)...])
         for k in range(nh, s.n):
             ak = self.agents[k]
-            cands = [j for j in range(nh)
-                     if d2(self.agents[j].x, self.agents[j].y, ak.x, ak.y) <= rl2]
-            if ak.parent not in cands:
-                cands.append(ak.parent)
+            cands = sorted({j for j in range(nh)
+                            if d2(self.agents[j].x, self.agents[j].y, ak.x, ak.y) <= rs2}
+                           | {ak.parent})
             srv = None
             inter = []
             for j in cands:
@@ -382,7 +381,7 @@ class _Run:
                     gain *= math.exp(sh * LN10_10)
                 if j == ak.parent:
                     srv = (j, gain, add)
-                elif dist * dist <= rs2:
+                else:
                     inter.append((j, gain, add))
             links.append((srv, inter))
 
@@ -399,7 +398,11 @@ class _Run:
                     req = (s.threshold_lin * interference(inter) - add) / a
                     if req > new[i]:
                         new[i] = req
-                self.power = [min(max(p, s.pmin), s.pmax) for p in new]
+                new = [min(max(p, s.pmin), s.pmax) for p in new]
+                change = max(abs(p - q) / q for p, q in zip(new, self.power))
+                self.power = new
+                if change <= 1e-12:
+                    break
         else:
             self.power = [s.pmax] * nh
         for k, ((i, a, add), inter) in zip(range(nh, s.n), links):
@@ -454,10 +457,11 @@ class _Run:
         s = self.s
         segs = self.segs[:4] if walls_only else self.segs
         best, gx, gy = math.inf, 0.0, 0.0
+        c0, s0 = math.cos(th0), math.sin(th0)
         for k in range(s.rays):
-            ang = th0 + TWO_PI * k / s.rays
-            ux = math.cos(ang)
-            uy = math.sin(ang)
+            ck, sk = math.cos(TWO_PI * k / s.rays), math.sin(TWO_PI * k / s.rays)
+            ux = c0 * ck - s0 * sk
+            uy = s0 * ck + c0 * sk
             for seg in segs:
                 t, tx, ty = ray_hit(x, y, ux, uy, *seg)
                 if t < best:

@@ -33,6 +33,7 @@ from abm.coverage.kernels.state import (
     C_RELAY_EVADER_STEP,
     C_RELAY_TARGET_STEP,
     C_TARGET_STEP,
+    CT,
     E_MODE,
     E_X,
     E_Y,
@@ -54,6 +55,7 @@ from abm.coverage.kernels.state import (
     PY,
     RELAY,
     SENSOR,
+    ST,
     TH,
     VX,
     VY,
@@ -366,6 +368,8 @@ def build_world(config: Config, seed=None, trace: bool = False, initial: dict | 
     af[:, PX] = pos[:, 0]
     af[:, PY] = pos[:, 1]
     af[:, TH] = headings
+    af[:, CT] = np.cos(headings)
+    af[:, ST] = np.sin(headings)
     af[:, PSI] = psis
     kinds = np.array([RELAY] * nhub + [SENSOR] * int(v["team.sensors"])
                      + [MANIPULATOR] * int(v["team.manipulators"]), np.int64)

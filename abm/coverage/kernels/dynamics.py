@@ -60,21 +60,25 @@ def spring_energy(px, py, vx, vy, movable, gg_start, gg_items, kappa, attraction
 
 
 @nb.njit(cache=True)
-def bicycle_arc(x, y, th, v, gamma, wheelbase, dt):
-    """Exact step of eq. (1) over dt with v and gamma held: (x, y, th) after it.
+def bicycle_arc(x, y, th, ct, st, v, gamma, wheelbase, dt):
+    """Exact step of eq. (1) over dt with v and gamma held, from heading th (rad) with
+    cosine ct and sine st: (x, y, th, cos th, sin th) after it.
 
     theta' = v tan(gamma) / L is constant, so the path is a circular arc of
     radius L / tan(gamma) (a straight line when gamma = 0).
     """
+    if v == 0.0:
+        return x, y, th, ct, st
     w = v * math.tan(gamma) / wheelbase
     dth = w * dt
+    th1 = wrap_angle(th + dth)
+    c1 = math.cos(th1)
+    s1 = math.sin(th1)
     if abs(dth) < 1e-12:
         mid = th + 0.5 * dth
-        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), wrap_angle(th + dth)
+        return x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th1, c1, s1
     rad = v / w
-    th1 = th + dth
-    return (x + rad * (math.sin(th1) - math.sin(th)), y - rad * (math.cos(th1) - math.cos(th)),
-            wrap_angle(th1))
+    return x + rad * (s1 - st), y - rad * (c1 - ct), th1, c1, s1
 
 
 @nb.njit(cache=True, inline="always")

@@ -63,11 +63,12 @@ def interference(k, power, int_start, int_tx, int_a, int_s, noise):
 @nb.njit(cache=True)
 def power_control(n_rx, srv_tx, srv_a, srv_s, int_start, int_tx, int_a, int_s, power,
                   scratch, iters, threshold, noise, pmin, pmax):
-    """``iters`` Jacobi sweeps of the constrained Yates iteration on ``power`` (W, in
-    place; transmitters without receivers go to pmin). ``scratch`` holds one value per
-    transmitter."""
+    """At most ``iters`` Jacobi sweeps of the constrained Yates iteration on ``power``
+    (W, in place; transmitters without receivers go to pmin), stopping early once a
+    sweep changes no power by more than a relative 1e-12. ``scratch`` holds one value
+    per transmitter. Returns the sweeps made."""
     ntx = power.size
-    for _ in range(iters):
+    for it in range(iters):
         for j in range(ntx):
             scratch[j] = pmin
         for k in range(n_rx):
@@ -76,8 +77,14 @@ def power_control(n_rx, srv_tx, srv_a, srv_s, int_start, int_tx, int_a, int_s, p
             i = srv_tx[k]
             if req > scratch[i]:
                 scratch[i] = req
+        change = 0.0
         for j in range(ntx):
-            power[j] = min(max(scratch[j], pmin), pmax)
+            p = min(max(scratch[j], pmin), pmax)
+            change = max(change, abs(p - power[j]) / power[j])
+            power[j] = p
+        if change <= 1e-12:
+            return it + 1
+    return iters
 
 
 @nb.njit(cache=True)

@@ -11,8 +11,6 @@ import math
 
 import numba as nb
 
-from abm.coverage.kernels.sensing import OUTSIDE, in_sector
-
 
 @nb.njit(cache=True)
 def _clip_range(lo, hi, cell, n):
@@ -22,12 +20,13 @@ def _clip_range(lo, hi, cell, n):
 
 
 @nb.njit(cache=True)
-def stamp_sector(ax, ay, th, half, cos_half, rmin, rmax, cell, stamp, free, step):
-    """Stamp the field of view (apex a, heading th, half-angle, ranges) at ``step``.
+def stamp_sector(ax, ay, ct, st, half, cos_half, rmin, rmax, cell, stamp, free, step):
+    """Stamp the field of view (apex a, heading (cos, sin) = (ct, st), half-angle,
+    ranges) at ``step``.
 
     Returns (new cells ever seen, cells newly seen at this step), free cells only.
     """
-    # bounding box: apex, the arc's ends, and any axis extreme the arc passes
+    # bounding box: apex, the arc's ends, and every axis direction inside the sector
     lox = hix = ax
     loy = hiy = ay
     if half >= 0.5 * math.pi:
@@ -36,49 +35,80 @@ def stamp_sector(ax, ay, th, half, cos_half, rmin, rmax, cell, stamp, free, step
         loy = ay - rmax
         hiy = ay + rmax
     else:
-        for s in (-1.0, 1.0):
-            ex = ax + rmax * math.cos(th + s * half)
-            ey = ay + rmax * math.sin(th + s * half)
+        sh = math.sqrt(1.0 - cos_half * cos_half)
+        for sg in (-1.0, 1.0):
+            ex = ax + rmax * (ct * cos_half - sg * st * sh)
+            ey = ay + rmax * (st * cos_half + sg * ct * sh)
             lox = min(lox, ex)
             hix = max(hix, ex)
             loy = min(loy, ey)
             hiy = max(hiy, ey)
-        for q in range(4):
-            ang = 0.5 * math.pi * q
-            d = math.atan2(math.sin(ang - th), math.cos(ang - th))
-            if abs(d) <= half:
-                lox = min(lox, ax + rmax * math.cos(ang))
-                hix = max(hix, ax + rmax * math.cos(ang))
-                loy = min(loy, ay + rmax * math.sin(ang))
-                hiy = max(hiy, ay + rmax * math.sin(ang))
+        if ct >= cos_half:
+            hix = ax + rmax
+        if -ct >= cos_half:
+            lox = ax - rmax
+        if st >= cos_half:
+            hiy = ay + rmax
+        if -st >= cos_half:
+            loy = ay - rmax
     ny, nx = stamp.shape
     i0, i1 = _clip_range(lox, hix, cell, nx)
     j0, j1 = _clip_range(loy, hiy, cell, ny)
     new_ever = 0
     new_now = 0
+    # the test of sensing.in_sector, row by row
+    rmin2 = rmin * rmin
+    rmax2 = rmax * rmax
     for j in range(j0, j1 + 1):
-        cy = (j + 0.5) * cell
+        dy = (j + 0.5) * cell - ay
         for i in range(i0, i1 + 1):
             if free[j, i] == 0 or stamp[j, i] == step:
                 continue
-            cx = (i + 0.5) * cell
-            if in_sector(cx, cy, ax, ay, th, cos_half, rmin, rmax) != OUTSIDE:
-                if stamp[j, i] < 0:
-                    new_ever += 1
-                stamp[j, i] = step
-                new_now += 1
+            dx = (i + 0.5) * cell - ax
+            r2 = dx * dx + dy * dy
+            if r2 > rmax2 or r2 < rmin2:
+                continue
+            if dx * ct + dy * st < math.sqrt(r2) * cos_half:
+                continue
+            if stamp[j, i] < 0:
+                new_ever += 1
+            stamp[j, i] = step
+            new_now += 1
+    return new_ever, new_now
+
+
+@nb.njit(cache=True, inline="always")
+def _stamp_run(j, i0, i1, dy, ax, r2, cell, stamp, free, step):
+    new_ever = 0
+    new_now = 0
+    for i in range(i0, i1 + 1):
+        if free[j, i] == 0 or stamp[j, i] == step:
+            continue
+        dx = (i + 0.5) * cell - ax
+        if dx * dx + dy * dy <= r2:
+            if stamp[j, i] < 0:
+                new_ever += 1
+            stamp[j, i] = step
+            new_now += 1
     return new_ever, new_now
 
 
 @nb.njit(cache=True)
-def stamp_disk(ax, ay, radius, cell, stamp, free, step):
+def stamp_disk(ax, ay, radius, cell, stamp, free, step, inner=-1.0):
     """Stamp the closed disk of ``radius`` around a at ``step`` (relay cameras, tests).
 
-    Returns (new cells ever seen, cells newly seen at this step), free cells only.
+    ``inner`` > 0 skips the cells whose centres lie within ``inner`` of a: when the
+    previous disk (same radius) had its centre delta away and was stamped, every
+    cell within radius - delta of a was inside it, so ``inner = radius - delta``
+    finds every new cell (the ever-seen count stays exact; the count of this
+    step's cells does not). Returns (new cells ever seen, cells newly seen at this
+    step), free cells only.
     """
     ny, nx = stamp.shape
     j0, j1 = _clip_range(ay - radius, ay + radius, cell, ny)
     r2 = radius * radius
+    # skip only cells safely inside the inner disk (a margin against rounding)
+    in2 = (inner * (1.0 - 1e-9)) ** 2 if inner > 0.0 else -1.0
     new_ever = 0
     new_now = 0
     for j in range(j0, j1 + 1):
@@ -88,13 +118,23 @@ def stamp_disk(ax, ay, radius, cell, stamp, free, step):
             continue
         w = math.sqrt(rem)
         i0, i1 = _clip_range(ax - w, ax + w, cell, nx)
-        for i in range(i0, i1 + 1):
-            if free[j, i] == 0 or stamp[j, i] == step:
-                continue
-            dx = (i + 0.5) * cell - ax
-            if dx * dx + dy * dy <= r2:
-                if stamp[j, i] < 0:
-                    new_ever += 1
-                stamp[j, i] = step
-                new_now += 1
+        k0 = i1 + 1
+        k1 = i1
+        if in2 > dy * dy:
+            wi = math.sqrt(in2 - dy * dy)
+            k0, k1 = _clip_range(ax - wi, ax + wi, cell, nx)
+            k0 += 1  # one cell of slack on each side
+            k1 -= 1
+        # the row's cells outside the skipped inner span: [i0, k0 - 1] and [k1 + 1, i1]
+        if k1 < k0:
+            e, w2 = _stamp_run(j, i0, i1, dy, ax, r2, cell, stamp, free, step)
+            new_ever += e
+            new_now += w2
+        else:
+            e, w2 = _stamp_run(j, i0, min(k0 - 1, i1), dy, ax, r2, cell, stamp, free, step)
+            new_ever += e
+            new_now += w2
+            e, w2 = _stamp_run(j, max(k1 + 1, i0), i1, dy, ax, r2, cell, stamp, free, step)
+            new_ever += e
+            new_now += w2
     return new_ever, new_now

@@ -7,6 +7,7 @@ with the repulsive potential of eq. (conob).
 import math
 
 import numba as nb
+import numpy as np
 
 from abm.coverage.kernels.geometry import TWO_PI, ray_hit
 
@@ -16,8 +17,8 @@ FAR_HALF = 2
 
 
 @nb.njit(cache=True)
-def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
-    """Where point p lies in the field of view with apex a, heading th (rad),
+def in_sector(px, py, ax, ay, ct, st, cos_half, rmin, rmax):
+    """Where point p lies in the field of view with apex a, heading (cos, sin) = (ct, st),
     half-angle acos(cos_half), ranges [rmin, rmax] (m): OUTSIDE, NEAR_HALF
     (rmin <= r <= (rmin + rmax) / 2) or FAR_HALF."""
     dx = px - ax
@@ -26,7 +27,7 @@ def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
     if r2 > rmax * rmax or r2 < rmin * rmin:
         return OUTSIDE
     r = math.sqrt(r2)
-    if dx * math.cos(th) + dy * math.sin(th) < r * cos_half:
+    if dx * ct + dy * st < r * cos_half:
         return OUTSIDE
     if r <= 0.5 * (rmin + rmax):
         return NEAR_HALF
@@ -34,12 +35,12 @@ def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
 
 
 @nb.njit(cache=True)
-def sector_detection(px, py, ax, ay, th, rmin, rmax, sigma):
+def sector_detection(px, py, ax, ay, ct, st, rmin, rmax, sigma):
     """Detection probability of a point inside the field of view: exp(-|p - c|^2 /
-    (2 sigma^2)), c the centroid a + (rmin + rmax)/2 (cos th, sin th) (peak 1)."""
+    (2 sigma^2)), c the centroid a + (rmin + rmax)/2 (ct, st) (peak 1)."""
     mid = 0.5 * (rmin + rmax)
-    dx = px - (ax + mid * math.cos(th))
-    dy = py - (ay + mid * math.sin(th))
+    dx = px - (ax + mid * ct)
+    dy = py - (ay + mid * st)
     return math.exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma))
 
 
@@ -55,17 +56,29 @@ def disk_detection(px, py, ax, ay, radius, sigma):
 
 
 @nb.njit(cache=True)
-def ray_fan(px, py, th0, rays, rmax, segs, cand, ncand):
-    """Shortest hit of a fan of ``rays`` rays (angles th0 + 2 pi k / rays) against the
-    candidate segments ``segs[cand[:ncand]]``: (rho, d rho / dx, d rho / dy), rho = inf
-    when nothing lies within rmax."""
+def fan_directions(rays):
+    """float64[rays, 2]: (cos, sin) of the fan's angles 2 pi k / rays in the body frame."""
+    out = np.empty((rays, 2))
+    for k in range(rays):
+        out[k, 0] = math.cos(TWO_PI * k / rays)
+        out[k, 1] = math.sin(TWO_PI * k / rays)
+    return out
+
+
+@nb.njit(cache=True)
+def ray_fan(px, py, c0, s0, fan, rmax, segs, cand, ncand):
+    """Shortest hit of the fan ``fan`` (body-frame directions, turned by the heading
+    whose cosine and sine are c0, s0) against
+    the candidate segments ``segs[cand[:ncand]]``: (rho, d rho / dx, d rho / dy), rho =
+    inf when nothing lies within rmax."""
     best = math.inf
     gx = 0.0
     gy = 0.0
-    for k in range(rays):
-        ang = th0 + TWO_PI * k / rays
-        ux = math.cos(ang)
-        uy = math.sin(ang)
+    if ncand == 0:
+        return math.inf, 0.0, 0.0
+    for k in range(fan.shape[0]):
+        ux = c0 * fan[k, 0] - s0 * fan[k, 1]
+        uy = s0 * fan[k, 0] + c0 * fan[k, 1]
         for c in range(ncand):
             s = cand[c]
             t, tx, ty = ray_hit(px, py, ux, uy, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3])

@@ -59,7 +59,11 @@ NV = 16
 NVX = 17
 NVY = 18
 GD = 19  # gamma_d of this step
-N_AF = 20
+CT = 20  # cos(TH), sin(TH): kept with the heading, so a step needs few trig calls
+ST = 21
+NCT = 22  # ... of the next heading (scratch)
+NST = 23
+N_AF = 24
 
 # Integer columns of the agents, int64[n, N_AI].
 KIND = 0

@@ -58,6 +58,7 @@ from abm.coverage.kernels.sensing import (
     NEAR_HALF,
     OUTSIDE,
     disk_detection,
+    fan_directions,
     in_sector,
     ray_fan,
     repulsion,
@@ -79,6 +80,7 @@ from abm.coverage.kernels.state import (
     C_TRANSFERS,
     C_VIOLATION_STATES,
     C_VIOLATIONS,
+    CT,
     E_CAPTURED,
     E_MODE,
     E_X,
@@ -105,6 +107,8 @@ from abm.coverage.kernels.state import (
     M_SPRING_MASS,
     MANIPULATOR,
     MODE,
+    NCT,
+    NST,
     NTH,
     NV,
     NVX,
@@ -119,6 +123,7 @@ from abm.coverage.kernels.state import (
     RADIUS_TOL,
     SENSOR,
     SINR,
+    ST,
     TH,
     TRACK,
     VX,
@@ -250,30 +255,38 @@ def ground_move(af, a, v, disks, nd, band, bx, by, rin, rout, segs, cand, nc, re
     x = af[a, X]
     y = af[a, Y]
     th = af[a, TH]
+    ct = af[a, CT]
+    st = af[a, ST]
     gam = af[a, GAM]
     for f in SPEED_TRIES:
         vt = v * f
-        ex, ey, eth = bicycle_arc(x, y, th, vt, gam, s.wheelbase, s.dt)
+        ex, ey, eth, ect, est = bicycle_arc(x, y, th, ct, st, vt, gam, s.wheelbase, s.dt)
         if f == 0.0 or ground_feasible(x, y, ex, ey, disks, nd, band, bx, by, rin, rout,
                                        segs, cand, nc, req2):
             if f == 0.0:
                 ex = x
                 ey = y
                 eth = th
+                ect = ct
+                est = st
             af[a, NX] = ex
             af[a, NY] = ey
             af[a, NTH] = eth
+            af[a, NCT] = ect
+            af[a, NST] = est
             af[a, NV] = vt
-            af[a, NVX] = vt * math.cos(eth)
-            af[a, NVY] = vt * math.sin(eth)
+            af[a, NVX] = vt * ect
+            af[a, NVY] = vt * est
             return f == 0.0 and v != 0.0
     return False
 
 
 @nb.njit(cache=True)
-def obstacle_accel(x, y, th0, s, eta, segs, cand, nc):
-    rho, gx, gy = ray_fan(x, y, th0, s.rays, s.laser_range, segs, cand, nc)
-    if nc == 0 or rho == math.inf:
+def obstacle_accel(x, y, c0, s0, s, eta, fan, segs, cand, nc):
+    if nc == 0:
+        return 0.0, 0.0
+    rho, gx, gy = ray_fan(x, y, c0, s0, fan, s.laser_range, segs, cand, nc)
+    if rho == math.inf:
         return 0.0, 0.0
     return repulsion(rho, gx, gy, eta, s.laser_min, s.laser_range)
 
@@ -327,7 +340,6 @@ def radio_step(t, af, ai, s, power, shadow, shadow_step, rstreams, bg_start, bg_
     """Shadowing, power control and every receiver's SINR (dB, into af[:, SINR])."""
     nh = s.n_hub
     nl = s.n - nh
-    rl2 = s.r_leaf * s.r_leaf
     rs2 = s.r_s * s.r_s
     q = 0
     for k in range(nh, s.n):
@@ -335,10 +347,12 @@ def radio_step(t, af, ai, s, power, shadow, shadow_step, rstreams, bg_start, bg_
         int_start[r] = q
         xk = af[k, X]
         yk = af[k, Y]
-        # relays within R_leaf, ascending
+        par = ai[k, PARENT]
+        # the links that matter: the serving relay and the relays within R_s, ascending
         cx = min(max(int(math.floor(xk / s.bg_cell)), 0), s.bgx - 1)
         cy = min(max(int(math.floor(yk / s.bg_cell)), 0), s.bgy - 1)
         nhub = 0
+        has_par = False
         for yy in range(max(cy - 1, 0), min(cy + 2, s.bgy)):
             for xx in range(max(cx - 1, 0), min(cx + 2, s.bgx)):
                 b = yy * s.bgx + xx
@@ -348,9 +362,14 @@ def radio_step(t, af, ai, s, power, shadow, shadow_step, rstreams, bg_start, bg_
                         continue
                     dx = af[j, X] - xk
                     dy = af[j, Y] - yk
-                    if dx * dx + dy * dy <= rl2:
+                    if dx * dx + dy * dy <= rs2:
                         hubs[nhub] = j
                         nhub += 1
+                        if j == par:
+                            has_par = True
+        if not has_par:
+            hubs[nhub] = par
+            nhub += 1
         for a in range(1, nhub):
             v = hubs[a]
             b2 = a - 1
@@ -358,15 +377,8 @@ def radio_step(t, af, ai, s, power, shadow, shadow_step, rstreams, bg_start, bg_
                 hubs[b2 + 1] = hubs[b2]
                 b2 -= 1
             hubs[b2 + 1] = v
-        par = ai[k, PARENT]
-        served = False
-        for e in range(nhub + 1):
-            if e < nhub:
-                j = hubs[e]
-            elif not served:
-                j = par  # a receiver out of its relay's range (a violation): still served
-            else:
-                break
+        for e in range(nhub):
+            j = hubs[e]
             dx = xk - af[j, X]
             dy = yk - af[j, Y]
             ddx = dx - (af[k, PX] - af[j, PX])
@@ -387,8 +399,7 @@ def radio_step(t, af, ai, s, power, shadow, shadow_step, rstreams, bg_start, bg_
                 srv_tx[r] = j
                 srv_a[r] = gain
                 srv_s[r] = add
-                served = True
-            elif dist * dist <= rs2:
+            else:
                 int_tx[q] = j
                 int_a[q] = gain
                 int_s[q] = add
@@ -428,23 +439,24 @@ def sense(t, af, ai, ev, s, astreams, counters):
             if not ev_on:
                 ai[k, TRACK] = 0
                 continue
-            where = in_sector(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, TH], s.view_cos,
+            where = in_sector(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, CT], af[k, ST], s.view_cos,
                               s.view_min, s.view_range)
             if ai[k, TRACK] == 1:
                 if where == OUTSIDE:
                     ai[k, TRACK] = 0
             elif where != OUTSIDE:
-                pr = sector_detection(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, TH],
+                pr = sector_detection(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, CT], af[k, ST],
                                       s.view_min, s.view_range, s.view_sigma)
                 if uniform(astreams, k) < pr:
                     ai[k, TRACK] = 1
         elif kind == MANIPULATOR:
             if ai[k, TRACK] == 1 or ai[k, MODE] == M_DISABLED or ai[k, MODE] == M_HOLD:
                 continue
-            where = in_sector(s.target_x, s.target_y, af[k, X], af[k, Y], af[k, TH], s.view_cos,
+            where = in_sector(s.target_x, s.target_y, af[k, X], af[k, Y], af[k, CT], af[k, ST], s.view_cos,
                               s.view_min, s.view_range)
             if where != OUTSIDE:
-                pr = sector_detection(s.target_x, s.target_y, af[k, X], af[k, Y], af[k, TH],
+                pr = sector_detection(s.target_x, s.target_y, af[k, X], af[k, Y], af[k, CT],
+                                      af[k, ST],
                                       s.view_min, s.view_range, s.view_sigma)
                 if uniform(astreams, k) < pr:
                     ai[k, TRACK] = 1
@@ -502,7 +514,7 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
         uy = ks * dyr
     elif kind == SENSOR and ai[k, TRACK] == 1:
         mode = M_PURSUIT
-        where = in_sector(ev[E_X], ev[E_Y], x, y, af[k, TH], s.view_cos, s.view_min,
+        where = in_sector(ev[E_X], ev[E_Y], x, y, af[k, CT], af[k, ST], s.view_cos, s.view_min,
                           s.view_range)
         ap = g[G_PURSUIT]
         if where == NEAR_HALF or where == OUTSIDE:
@@ -510,13 +522,13 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
             uy = ap * (ev[E_Y] - y)
         else:
             mid = 0.5 * (s.view_min + s.view_range)
-            ux = ap * (ev[E_X] - (x + mid * math.cos(af[k, TH])))
-            uy = ap * (ev[E_Y] - (y + mid * math.sin(af[k, TH])))
+            ux = ap * (ev[E_X] - (x + mid * af[k, CT]))
+            uy = ap * (ev[E_Y] - (y + mid * af[k, ST]))
     elif kind == MANIPULATOR and ai[k, TRACK] == 1:
         mode = M_MANIPULATE
         am = g[G_MANIP]
-        ux = am * (s.target_x - (x + s.reach * math.cos(af[k, TH])))
-        uy = am * (s.target_y - (y + s.reach * math.sin(af[k, TH])))
+        ux = am * (s.target_x - (x + s.reach * af[k, CT]))
+        uy = am * (s.target_y - (y + s.reach * af[k, ST]))
     elif d <= s.r_inner:
         mode = M_SPRING
         # rest length R_s + 2 eps: the spring delivers the agent inside Corollary 1's band
@@ -526,8 +538,8 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
             ux = f * dxr
             uy = f * dyr
         else:
-            ux = ks * s.r_inner * math.cos(af[k, TH])
-            uy = ks * s.r_inner * math.sin(af[k, TH])
+            ux = ks * s.r_inner * af[k, CT]
+            uy = ks * s.r_inner * af[k, ST]
     else:
         mode = M_SEARCH
         need = ai[k, GOAL_SET] == 0 or ai[k, GOAL_TIMER] <= 0
@@ -670,7 +682,7 @@ def events(t, af, ai, ev, s, counters):
     if s.evader_on and ev[E_CAPTURED] == 0.0:
         for k in range(nh, s.n):
             if ai[k, KIND] == SENSOR and ai[k, MODE] == M_PURSUIT:
-                if in_sector(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, TH], s.view_cos,
+                if in_sector(ev[E_X], ev[E_Y], af[k, X], af[k, Y], af[k, CT], af[k, ST], s.view_cos,
                              s.view_min, s.view_range) == NEAR_HALF:
                     ev[E_CAPTURED] = 1.0
                     ev[E_MODE] = M_CAPTURED
@@ -689,8 +701,8 @@ def events(t, af, ai, ev, s, counters):
     g2 = s.grasp_tol * s.grasp_tol
     for k in range(nh, s.n):
         if ai[k, KIND] == MANIPULATOR and ai[k, MODE] == M_MANIPULATE:
-            dx = af[k, X] + s.reach * math.cos(af[k, TH]) - s.target_x
-            dy = af[k, Y] + s.reach * math.sin(af[k, TH]) - s.target_y
+            dx = af[k, X] + s.reach * af[k, CT] - s.target_x
+            dy = af[k, Y] + s.reach * af[k, ST] - s.target_y
             if dx * dx + dy * dy <= g2:
                 ai[k, MODE] = M_HOLD
                 if counters[C_TARGET_STEP] < 0:
@@ -704,14 +716,21 @@ def stamp_all(step, af, s, stamp, free, rstamp):
     now = 0
     first = s.n_hub if not s.homogeneous else 0
     for k in range(first, s.n):
-        e, w = stamp_sector(af[k, X], af[k, Y], af[k, TH], s.view_half, s.view_cos, s.view_min,
+        e, w = stamp_sector(af[k, X], af[k, Y], af[k, CT], af[k, ST], s.view_half, s.view_cos,
+                            s.view_min,
                             s.view_range, s.cell, stamp, free, step)
         ever += e
         now += w
     rever = 0
     if not s.homogeneous:
         for b in range(s.n_hub):
-            e, w = stamp_disk(af[b, X], af[b, Y], s.relay_view, s.cell, rstamp, free, step)
+            # after the first state only the rim the disk moved into can hold new cells
+            inner = -1.0
+            if step > 0:
+                dx = af[b, X] - af[b, PX]
+                dy = af[b, Y] - af[b, PY]
+                inner = s.relay_view - math.sqrt(dx * dx + dy * dy)
+            e, w = stamp_disk(af[b, X], af[b, Y], s.relay_view, s.cell, rstamp, free, step, inner)
             rever += e
     return ever, now, rever
 
@@ -764,7 +783,7 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
     blocked = np.empty(m, np.int64)
     leaf_start = np.empty(m + 1, np.int64)
     leaf_items = np.empty(max(nl, 1), np.int64)
-    hubs = np.empty(nh, np.int64)
+    hubs = np.empty(nh + 1, np.int64)
     srv_tx = np.empty(max(nl, 1), np.int64)
     srv_a = np.empty(max(nl, 1))
     srv_s = np.empty(max(nl, 1))
@@ -775,8 +794,8 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
     pscratch = np.empty(nh)
     cand = np.empty(max(segs.shape[0], 1), np.int64)
     disks = np.empty((m + nl + 2, 3))
-    inf = math.inf
-    results[R_SINR_MIN] = inf
+    fan = fan_directions(s.rays)
+    results[R_SINR_MIN] = math.inf
     eta = g[G_OBSTACLE]
     kh = g[G_HEADING]
     e0, w0, r0 = stamp_all(0, af, s, stamp, free, rstamp)
@@ -836,10 +855,11 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
             if ai[b, MODE] == M_FOLLOWER:
                 counters[C_FOLLOWER] += 1
             avoid = s.relay_avoid or ai[b, BODY] == BICYCLE
-            th0 = af[b, TH] if ai[b, BODY] == BICYCLE else 0.0
+            c0 = af[b, CT] if ai[b, BODY] == BICYCLE else 1.0
+            s0 = af[b, ST] if ai[b, BODY] == BICYCLE else 0.0
             nc = seg_candidates(af[b, X], af[b, Y], s, sg_start, sg_items, not avoid, cand)
             if avoid:
-                ox, oy = obstacle_accel(af[b, X], af[b, Y], th0, s, eta, segs, cand, nc)
+                ox, oy = obstacle_accel(af[b, X], af[b, Y], c0, s0, s, eta, fan, segs, cand, nc)
                 ux += ox
                 uy += oy
             nd = hub_disks(af, b, s, bx, by, gg_start, gg_items, leaf_start, leaf_items, disks)
@@ -880,6 +900,8 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
                 af[b, NVX] = (nx - af[b, X]) / s.dt
                 af[b, NVY] = (ny - af[b, Y]) / s.dt
                 af[b, NTH] = af[b, TH]
+                af[b, NCT] = af[b, CT]
+                af[b, NST] = af[b, ST]
         # 5-6. laws and motion of the ground agents
         for k in range(nh, n):
             ux, uy = leaf_law(af, ai, ev, k, s, g, astreams)
@@ -892,11 +914,14 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
                 af[k, NX] = af[k, X]
                 af[k, NY] = af[k, Y]
                 af[k, NTH] = af[k, TH]
+                af[k, NCT] = af[k, CT]
+                af[k, NST] = af[k, ST]
                 af[k, NV] = 0.0
                 af[k, NVX] = 0.0
                 af[k, NVY] = 0.0
                 continue
-            ox, oy = obstacle_accel(af[k, X], af[k, Y], af[k, TH], s, eta, segs, cand, nc)
+            ox, oy = obstacle_accel(af[k, X], af[k, Y], af[k, CT], af[k, ST], s, eta, fan, segs,
+                                    cand, nc)
             wx = af[k, VX] + (ux + ox) * s.dt
             wy = af[k, VY] + (uy + oy) * s.dt
             vmax = s.sensor_vmax if ai[k, KIND] == SENSOR else s.manip_vmax
@@ -930,6 +955,8 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
             af[a, VY] = af[a, NVY]
             if ai[a, BODY] == BICYCLE:
                 af[a, TH] = af[a, NTH]
+                af[a, CT] = af[a, NCT]
+                af[a, ST] = af[a, NST]
                 af[a, V] = af[a, NV]
                 af[a, GAM] = servo(af[a, GAM], af[a, GD], s.servo, s.dt, s.steer_max)
         ev[E_X] = ex

@@ -1,0 +1,99 @@
+"""``heteroswarm coverage``: seeded replicates of a coverage world (paper section 3)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from abm.errors import ConfigError
+from heteroswarm.args import add_world_args, jobs, positive_int, seed
+
+
+def register(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("coverage", help="run seeded replicates of a coverage world",
+                       description="Run N seeded replicates of a coverage world (relays, mobile "
+                                   "sensors and manipulators kept connected to a base station) "
+                                   "and report coverage, connectivity, SINR and the mission "
+                                   "(mean ± standard error).")
+    add_world_args(p, params=False)
+    p.add_argument("--params", metavar="FILE",
+                   help="controller gains: a GA run directory, its best.json, a JSON object or "
+                        "a TOML [gains] table")
+    p.add_argument("--replicates", type=positive_int, default=10, metavar="N",
+                   help="number of replicates (default 10)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
+    p.add_argument("--jobs", type=jobs, default=1, metavar="J",
+                   help="worker processes, -1 for all cores (default 1)")
+    p.add_argument("--out", metavar="FILE.parquet", help="write one row per replicate")
+    p.add_argument("--trace", metavar="FILE.parquet",
+                   help="write every agent's position, heading, mode, relay, SINR and links per step")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when it is a terminal)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from abm.coverage.config import load_config
+    from abm.coverage.simulate import simulate
+    from abm.io import provenance, write_parquet
+
+    cfg = load_config(args.config, args.overrides, args.params)
+    for opt in ("out", "trace"):
+        path = getattr(args, opt)
+        if path is not None and Path(path).is_dir():
+            raise ConfigError(f"--{opt} {path} is a directory; give a file name")
+    result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
+                      trace=args.trace is not None, progress=args.progress)
+    meta = provenance(cfg, result.seed)
+    if args.out:
+        write_parquet(result.runs, args.out, meta)
+    if args.trace:
+        write_parquet(result.trace, args.trace, meta)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps({"config": cfg["name"], "config_hash": cfg.config_hash(),
+                          "team": cfg["team.kind"], "power_control": cfg["radio.power_control"],
+                          "seed": result.seed, **summary, "out": args.out,
+                          "trace": args.trace}))
+    else:
+        print(format_summary(cfg, summary, result.seed))
+        if args.out:
+            print(f"runs:  {args.out} ({len(result.runs)} rows)")
+        if args.trace:
+            print(f"trace: {args.trace} ({len(result.trace)} rows)")
+    return 0
+
+
+def _ms(d: dict, fmt: str = "{:.3f}") -> str:
+    if d["mean"] is None:
+        return "n/a"
+    se = "n/a" if d["se"] is None else fmt.format(d["se"])
+    return f"{fmt.format(d['mean'])} ± {se}"
+
+
+def _time(d: dict) -> str:
+    return "" if d["mean"] is None else f", after {_ms(d, '{:.0f}')} s"
+
+
+def format_summary(cfg, summary: dict, seed: int) -> str:
+    """The human-readable summary of a coverage call."""
+    v = cfg.values
+    head = (f"{cfg['name']} [{cfg.config_hash()}]: {v['team.kind']} team of {cfg.agents} "
+            f"({v['team.relays']} relays, {v['team.sensors']} sensors, {v['team.manipulators']} "
+            f"manipulators), power control {'on' if v['radio.power_control'] else 'off'}, "
+            f"{v['duration_s']:g} s; {summary['replicates']} replicates, seed {seed}")
+    lines = [head,
+             f"  coverage (ever seen)      {_ms(summary['coverage'])}",
+             f"  coverage (instantaneous)  {_ms(summary['coverage_instant'])}",
+             f"  connectivity violations   {summary['connectivity_violations']}",
+             f"  SINR min (dB)             {_ms(summary['sinr_min_db'], '{:.1f}')}  "
+             f"(threshold {summary['sinr_threshold_db']:g} dB)",
+             f"  SINR below threshold      {_ms(summary['sinr_below_fraction'])} of receiver-steps",
+             f"  evader captured           {summary['evader_captured']:.2f} of runs"
+             f"{_time(summary['capture_time_s'])}",
+             f"  target reached            {summary['target_reached']:.2f} of runs"
+             f"{_time(summary['target_time_s'])}"]
+    return "\n".join(lines)
