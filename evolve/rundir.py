@@ -450,6 +450,11 @@ def best_document(state, objective) -> dict[str, Any]:
     controller = getattr(objective, "controller", None)
     if controller is not None:
         doc["controller"] = controller
+    # the time base of the genome's per-tick rates (abm.foraging.params): a set
+    # used in a world with another tick is converted, never reinterpreted
+    tick_s = getattr(getattr(objective, "config", None), "parameters_tick_s", None)
+    if tick_s is not None:
+        doc["tick_s"] = float(tick_s)
     doc.update({
         "parameters": as_dict(post["best"]["genome"]),
         "fitness": {**post["best"]["fitness"], "unit": unit,

@@ -21,7 +21,10 @@ def test_simulate_writes_runs_and_trace_and_prints_the_summary(tmp_path, cli_env
     assert "tags collected" in p.stdout and "tags per hour" in p.stdout
     runs = pd.read_parquet(out)
     assert len(runs) == 3 and set(runs.seed) == {4}
-    assert len(pd.read_parquet(trace)) == 3 * 600 * 3  # replicates x ticks x (2 robots + drone)
+    # replicates x ticks (300 s of 0.1 s) x (2 robots + drone); the tag and waypoint tables beside
+    assert len(pd.read_parquet(trace)) == 3 * 3000 * 3
+    assert len(pd.read_parquet(tmp_path / "trace.tags.parquet")) == 3 * 32
+    assert (tmp_path / "trace.waypoints.parquet").is_file()
 
 
 def test_json_summary_matches_the_rows(tmp_path, cli_env):

@@ -13,9 +13,10 @@ from abm.foraging.world import grid_size, make_settings, tick_count
 
 
 @pytest.mark.parametrize("preset,cells,ticks,robots,tags", [
-    ("testbed", (31, 31), 3600, 2, 32),
+    ("testbed", (33, 33), 18000, 2, 32),
     ("iant-sim", (90, 90), 6750, 6, 256),
     ("cpfa-argos", (125, 125), 7200, 6, 256),
+    ("cpfa-argos-observed", (125, 125), 7200, 6, 256),
 ])
 def test_presets_describe_their_worlds(preset, cells, ticks, robots, tags):
     """The presets are the worlds the design card names, in cells and ticks."""
@@ -25,14 +26,107 @@ def test_presets_describe_their_worlds(preset, cells, ticks, robots, tags):
     assert cfg["robots.count"] == robots and cfg["tags.count"] == tags
 
 
+def test_the_test_bed_is_25_m_across_with_the_nest_at_its_centre():
+    """2.5 m stays 2.5 m: 33 cells of 2.5/33 m, nest on the centre cell, a fence of
+    radius 125 cm (fenceRadius in AntBot.ino, facts 1.9) touching the walls."""
+    cfg = load_config("testbed")
+    s = make_settings(cfg)
+    assert s.width * cfg["cell_m"] == pytest.approx(2.5, abs=1e-12)
+    assert (s.nest_x, s.nest_y) == (16, 16) and s.width == 2 * 16 + 1
+    assert s.circle and s.fence_r * cfg["cell_m"] == pytest.approx(1.25)
+
+
 def test_si_units_are_converted_once():
     cfg = load_config("testbed")
     s = make_settings(cfg)
-    # 0.3 m/s at 0.5 s ticks on 8 cm cells: 1.875 cells per tick
-    assert s.drone_speed == pytest.approx(0.3 * 0.5 / 0.08)
-    assert s.view_radius == pytest.approx(0.5 / 0.08)
-    assert s.scan_ticks == 20
-    assert (s.nest_x, s.nest_y) == (15, 15)
+    one = 1 << 20  # fixed-point ticks
+    # 0.3 m/s at 0.1 s ticks on 2.5/33 m cells
+    assert s.drone_speed == pytest.approx(0.3 * 0.1 / (2.5 / 33))
+    assert s.view_radius == pytest.approx(0.5 / (2.5 / 33))
+    assert s.drone_look_every == 5  # 0.5 s looks at 0.1 s ticks
+    # the neighbour scan, 11 x (0.2 s + 30 degrees at 2 ms/degree) + 2 s = 4.86 s
+    assert s.scan_cost == round(48.6 * one)
+    # one cell at 37.7 cm/s: 0.0758 m / 0.377 m/s = 0.201 s = 2.01 ticks
+    assert s.cell_cost == round((2.5 / 33) / 0.377 / 0.1 * one)
+    assert s.check_cost == 2.5 * one  # a give-up check every 250 ms of driving
+    assert s.nest_r2 == pytest.approx((0.38 / (2.5 / 33)) ** 2)
+
+
+def test_one_search_step_takes_the_robots_time_by_hand():
+    """A hand-computed tick budget: one Feb 2013 search step that turns 40 degrees is
+    the 1.0 s tag wait + 2 ultrasound pauses of 50 ms + the 300 ms drive (1.4 s), two
+    30-degree passes with a 1.0 s tag wait each (2.0 s) and 40 degrees of rotation at
+    2 ms per degree (0.08 s): 3.48 s, 34.8 ticks of 0.1 s."""
+    import math
+
+    from abm.foraging.kernels.foraging import turn_cost
+
+    s = make_settings(load_config("testbed"))
+    one = 1 << 20
+    assert s.step_cost + turn_cost(s, math.radians(40.0)) == pytest.approx(34.8 * one, abs=1)
+    # iAnt-Sim HEAD (cpfa-argos's former clock): a step is 1 tick, a turn of 100
+    # degrees floor(100 / (45 + 0.0573)) + 1 = 3 ticks of 0.5 s
+    head = make_settings(load_config("testbed", {"tick_s": 0.5, "search.step_s": 0.5,
+                                                 "search.turn_s": 0.5,
+                                                 "search.turn_chunk_rad": math.pi / 4 + 0.001,
+                                                 "search.turn_s_per_rad": 0.0}))
+    assert head.step_cost + turn_cost(head, math.radians(100.0)) == 4 * one
+
+
+def test_the_test_bed_preset_holds_the_feb_2013_numbers():
+    """The testbed preset's fields against facts 1.9 (AntBot.ino / Ant.cpp at 558d1c0,
+    the server at 7792ac4) and 2.5 (detection probabilities measured on the robots)."""
+    cfg = load_config("testbed")
+    expected = {"robots.speed_m_s": 0.377, "robots.drop_check_s": 0.25,
+                "search.localise_rate": 0.02, "search.turn_every": 1, "arena.shape": "circle",
+                "arena.width_m": 2.5, "robots.count": 2, "duration_s": 1800.0,
+                "error.tag_detection": 0.55, "error.neighbour_detection": 0.43,
+                "robots.nest_radius_m": 0.08 + 0.30}
+    for key, value in expected.items():
+        assert cfg[key] == pytest.approx(value) if isinstance(value, float) else cfg[key] == value, key
+    # the 300 ms step and the two 1000 ms reads of randomWalk(), 30 degree passes
+    assert cfg["search.step_s"] == pytest.approx(0.3 + 1.0 + 2 * 0.05)
+    assert cfg["search.turn_s"] == 1.0 and cfg["search.turn_chunk_rad"] == pytest.approx(np.pi / 6 + 0.001)
+    assert cfg["drone.waypoint_weight"] == np.finfo(np.float32).max  # FLT_MAX roundels
+    p = cfg.parameter_dict
+    assert cfg.parameters_tick_s == 0.25  # the server's quarter-second decay tick
+    assert p["decayRate"] == 0.004753 and p["densityThreshold"] == 0.582126
+    assert p["searchGiveupRate"] == 0.075 and p["walkDropRate"] == 0.133447
+
+
+def test_cpfa_argos_is_the_shipped_xml_world():
+    """cpfa-argos against CPFAExample.xml: no noise, FoodDistanceTolerance 0.13 m,
+    NestRadius 0.25 m, SearchStepSize 0.08 m, forward 16 cm/s, rotation 8 (0.105 / 8 s
+    per degree), 6 foot-bots, 256 power-law food, 3600 s, its CPFA values."""
+    cfg = load_config("cpfa-argos")
+    assert cfg["error.model"] == "none" and cfg["error.tag_detection"] == 1.0
+    assert cfg["search.pickup_radius_m"] == 0.13 and cfg["robots.nest_radius_m"] == 0.25
+    assert cfg["cell_m"] == 0.08 and cfg["robots.speed_m_s"] == 0.16
+    assert cfg["search.step_s"] == pytest.approx(0.08 / 0.16)
+    assert cfg["search.turn_s_per_rad"] == pytest.approx(0.105 / 8 * 180 / np.pi)
+    p = cfg.parameter_dict
+    assert p["travelGiveUpProbability"] == 0.504 and p["searchGiveUpProbability"] == 0.001
+    assert p["uninformedSearchCorrelation"] == pytest.approx(np.radians(7.0))
+    assert p["pheromoneDecayRate"] == pytest.approx(0.03 * cfg.parameters_tick_s)  # 0.03 per s
+    observed = load_config("cpfa-argos-observed")
+    assert observed["error.model"] == "observed" and observed["error.tag_detection"] == 0.55
+    assert np.array_equal(observed.parameters, cfg.parameters)
+
+
+def test_iant_sim_keeps_iant_sims_tick_cadence():
+    """One cell per tick out and home, a check per travel tick, SEARCH_DELAY = 4 ticks
+    per search step, a turn every 3rd step, turning free (S13b)."""
+    s = make_settings(load_config("iant-sim"))
+    one = 1 << 20
+    assert (s.cell_cost, s.check_cost, s.step_cost) == (one, one, 4 * one)
+    assert s.turn_every == 3 and not s.timed_turns and s.scan_cost == s.nest_cost == 0
+
+
+def test_old_keys_say_what_replaced_them(tmp_path):
+    f = tmp_path / "old.toml"
+    f.write_text("[search]\ndelay_ticks = 4\n")
+    with pytest.raises(ConfigError, match="replaced by search.step_s"):
+        load_config(f)
 
 
 def test_the_three_interface_keys_override():
@@ -60,7 +154,9 @@ def test_override_values_parse_as_toml_with_bare_strings():
     ({"tick_s": 0.0}, r"tick_s = 0.0 is not allowed; expected a number in \(0, 3600\]"),
     ({"tags.layout": "power_law", "tags.count": 100}, "needs a multiple of 64"),
     ({"tags.count": 40}, "tags.clusters sums to 32"),
-    ({"arena.width_m": 0.1}, "at least 3 cells"),
+    ({"arena.width_m": 0.1, "arena.shape": "square"}, "at least 3 cells"),
+    ({"arena.width_m": 3.0}, "arena.shape = 'circle' needs a square arena"),
+    ({"parameters.tick_s": 0}, r"parameters.tick_s = 0 is not allowed; expected a number in \(0, 3600\]"),
     ({"tags.clusters": [2000]}, "does not fit"),
     ({"parameters.walkDropRate": 2}, r"parameters.walkDropRate = 2.0 is out of bounds; allowed range \[0, 1\]"),
     ({"parameters.bogus": 2}, "unknown parameter parameters.bogus"),
@@ -175,7 +271,8 @@ def test_a_partial_parameter_file_keeps_the_configs_other_values_and_says_so(tmp
     assert p["decayRate"] == 0.01 and p["walkDropRate"] == 0.3 and p["dirTimePow"] == 0.5
     assert p["dirDevConst"] == IANT13.params[IANT13.index("dirDevConst")].default
     src = cfg.parameter_sources
-    assert src["decayRate"] == str(tmp_path / "p.json")
+    # the file records no time base: its values are taken in the config's, and it says so
+    assert src["decayRate"] == str(tmp_path / "p.json") + " (records no tick_s: taken per 0.25 s, the config's)"
     assert src["walkDropRate"] == str(tmp_path / "w.toml")
     assert src["dirTimePow"] == "--set" and src["dirDevConst"] == "default"
     from abm.io import provenance
@@ -209,3 +306,57 @@ def test_parameter_file_values_are_bounds_checked(tmp_path):
     (tmp_path / "p.json").write_text(json.dumps(vals))
     with pytest.raises(ConfigError, match=r"dirTimePow = 9.0 is out of bounds; allowed range \[0, 5\]"):
         load_parameter_file(tmp_path / "p.json")
+
+
+# ---------------------------------------------------------------- time bases --
+def test_a_full_parameter_file_brings_its_time_base_and_the_world_converts_it(tmp_path):
+    """A set evolved on 0.5 s ticks, used on the test bed: its values are kept as given
+    (exportable as they are), the world converts its rates once."""
+    from abm.foraging.world import kernel_parameters
+
+    vals = {**IANT13.as_dict(IANT13.defaults()), "walkDropRate": 0.2, "decayRate": 0.01}
+    (tmp_path / "best.json").write_text(json.dumps({"controller": "iant13", "tick_s": 0.5,
+                                                     "parameters": vals}))
+    cfg = load_config("testbed", params_file=tmp_path / "best.json")
+    assert cfg.parameters_tick_s == 0.5 and cfg.parameter_dict["walkDropRate"] == 0.2
+    assert cfg.parameter_sources["tick_s"] == str(tmp_path / "best.json")
+    k = IANT13.as_dict(kernel_parameters(cfg))
+    assert k["walkDropRate"] == pytest.approx(1 - 0.8 ** (0.25 / 0.5))  # per 250 ms check
+    assert k["decayRate"] == pytest.approx(1 - 0.99 ** (0.1 / 0.5))  # per 0.1 s tick
+
+
+def test_a_partial_file_in_another_time_base_is_converted_and_says_so(tmp_path):
+    (tmp_path / "p.json").write_text('{"tick_s": 1.0, "walkDropRate": 0.5}')
+    cfg = load_config("testbed", params_file=tmp_path / "p.json")
+    assert cfg.parameters_tick_s == 0.25  # the testbed's base stays
+    assert cfg.parameter_dict["walkDropRate"] == pytest.approx(1 - 0.5 ** 0.25)
+    assert "converted from tick_s = 1 s" in cfg.parameter_sources["walkDropRate"]
+    assert cfg.parameter_dict["decayRate"] == 0.004753  # the preset's own, untouched
+
+
+def test_setting_tick_s_re_expresses_the_set_and_refuses_what_cannot_be_kept(tmp_path):
+    cfg = load_config("testbed", ["parameters.tick_s=0.5"])
+    assert cfg.parameter_dict["decayRate"] == pytest.approx(1 - (1 - 0.004753) ** 2)
+    from abm.foraging.world import kernel_parameters
+
+    same = kernel_parameters(load_config("testbed"))
+    assert np.allclose(kernel_parameters(cfg), same, rtol=1e-12)  # the same world
+    with pytest.raises(ConfigError, match=r"pheromoneLayingRate|outside its bounds"):
+        load_config("testbed", {"controller": "cpfa7", "parameters.pheromoneDecayRate": 15.0,
+                                "parameters.tick_s": 0.5}).with_overrides({"parameters.tick_s": 1.0})
+
+
+def test_with_parameters_converts_a_mapping_in_another_time_base(testbed):
+    cfg = testbed.with_parameters({"tick_s": 0.5, "decayRate": 0.01})
+    assert cfg.parameters_tick_s == 0.25
+    assert cfg.parameter_dict["decayRate"] == pytest.approx(1 - 0.99 ** 0.5)
+
+
+def test_the_resolved_config_carries_its_time_base_through_toml(tmp_path):
+    cfg = load_config("iant-sim")
+    assert cfg.to_dict()["parameters"]["tick_s"] == cfg["tick_s"]
+    f = tmp_path / "c.toml"
+    f.write_text(cfg.to_toml())
+    again = load_config(f)
+    assert again.parameters_tick_s == cfg.parameters_tick_s
+    assert np.array_equal(again.parameters, cfg.parameters)

@@ -60,7 +60,7 @@ def test_detection_follows_the_gaussian_field_inside_the_camera_disk(r_m):
     cfg = load_config("testbed", {"tags.clusters": [32], "drone.position_error_m": 0.0})
     w = build_world(cfg, 1)
     s = w.settings
-    r = r_m / 0.08
+    r = r_m / cfg["cell_m"]
     phi = s.phi
     n = 4000
     hits = 0
@@ -105,9 +105,10 @@ def test_waypoints_lie_at_the_drones_noisy_position():
                    w.ph, w.phw, w.plog, w.counters, 0, w.wrng)
         off.append(w.ph[0, 0] - rx)
     off = np.array(off, float)
-    # rounded N(0, 3 cells): mean 0, SD sqrt(9 + 1/12)
+    # rounded N(0, 0.24 m in cells): mean 0, SD sqrt(sd^2 + 1/12)
+    sd = 0.24 / cfg["cell_m"]
     assert abs(off.mean()) < 0.2
-    assert off.std() == pytest.approx(math.sqrt(9 + 1 / 12), rel=0.05)
+    assert off.std() == pytest.approx(math.sqrt(sd ** 2 + 1 / 12), rel=0.05)
 
 
 def test_the_drone_never_sees_single_tags():

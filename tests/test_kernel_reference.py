@@ -22,6 +22,12 @@ CASES = {
     "cpfa7-testbed-drone": ("testbed", {"controller": "cpfa7"}),
     "cpfa7-testbed-none-nodrone": ("testbed", {"controller": "cpfa7", "error.model": "none",
                                                "drone.enabled": False}),
+    "cpfa7-argos-observed-drone": ("cpfa-argos-observed", {"duration_s": 900.0, "drone.enabled": True,
+                                                           "drone.max_reports": 2}),
+    "iant13-square-fast-travel": ("testbed", {"arena.shape": "square", "arena.height_m": 2.0,
+                                              "robots.count": 5, "robots.speed_m_s": 0.9,
+                                              "search.look_while_turning": False,
+                                              "search.pickup_radius_m": 0.2}),
 }
 
 
@@ -60,6 +66,29 @@ def test_the_comparison_is_not_vacuous():
         seen["robot"] += sum(1 for e in ref.lay_log if e[3] == 0)
         seen["drone"] += sum(1 for e in ref.lay_log if e[3] == 1)
     assert min(seen.values()) > 5, seen
+
+
+def test_the_comparison_covers_the_feb_2013_clock():
+    """The test-bed cases run what the kernel adds to iAnt-Sim's rules: the neighbour
+    scan's and the nest's pauses, robots beyond the circular fence (steered back), and
+    travel faster than a cell per tick (several actions in one tick)."""
+    from abm.foraging.kernels.state import AT_NEST, SCANNING
+
+    states, outside, jumps = set(), 0, 0
+    for case in ("iant13-observed-drone", "cpfa7-testbed-drone", "iant13-square-fast-travel"):
+        preset, over = CASES[case]
+        cfg = load_config(preset, over)
+        world, ref = kernel_and_reference(cfg, 0)
+        tr = world.trace
+        states |= set(np.unique(tr[:, :, 2]).tolist())
+        s = world.settings
+        if s.circle:
+            r = np.hypot(tr[:, :, 0] - s.nest_x, tr[:, :, 1] - s.nest_y)
+            outside += int((r > s.fence_r).sum())
+        step = np.abs(np.diff(tr[:, :, :2].astype(int), axis=0)).max(axis=2)
+        jumps += int((step > 1).sum())
+    assert {SCANNING, AT_NEST} <= states
+    assert outside > 0 and jumps > 0
 
 
 def test_a_changed_rule_is_detected():

@@ -81,7 +81,7 @@ def test_piles_are_compact_and_separated():
         assert d.max() <= 6  # radius 2 cells, grown by one per collision
     for a in range(4):
         for b in range(a):
-            assert np.hypot(cx[a] - cx[b], cy[a] - cy[b]) >= 0.6 / 0.08
+            assert np.hypot(cx[a] - cx[b], cy[a] - cy[b]) >= 0.6 / cfg["cell_m"]
 
 
 def test_impossible_layout_is_a_config_error():
@@ -100,7 +100,7 @@ def test_impossible_layout_is_a_config_error():
 )
 def test_tags_never_share_a_cell_and_stay_inside(side, layout, sizes, piles, seed):
     over = {"arena.width_m": side, "arena.height_m": side * 0.8, "tags.layout": layout,
-            "tags.min_separation_m": 0.16}
+            "tags.min_separation_m": 0.16, "arena.shape": "square", "cell_m": 0.08}
     if layout == "clusters":
         over["tags.clusters"] = sizes
     elif layout == "clustered":
@@ -131,8 +131,12 @@ def test_tags_never_share_a_cell_and_stay_inside(side, layout, sizes, piles, see
 
 
 @pytest.mark.parametrize("over, message", [
-    ({"tags.layout": "random", "tags.count": 31 * 31}, "tags.count = 961 does not fit: the arena has 960 free cells"),
-    ({"tags.clusters": [500, 500]}, "tags.count = 1000 does not fit: the arena has 960 free cells"),
+    ({"tags.layout": "random", "tags.count": 31 * 31, "arena.shape": "square", "cell_m": 0.08},
+     "tags.count = 961 does not fit: the arena has 960 free cells"),
+    ({"tags.clusters": [500, 500], "arena.shape": "square", "cell_m": 0.08},
+     "tags.count = 1000 does not fit: the arena has 960 free cells"),
+    # the test bed's fence: 861 cells of 2.5/33 m lie within 16.5 cells of the nest
+    ({"tags.layout": "random", "tags.count": 861}, "tags.count = 861 does not fit: the fence has 860 free cells"),
     ({"tags.layout": "power_law", "tags.count": 100}, "power_law layout needs a multiple of 64"),
     ({"tags.layout": "clustered", "tags.piles": 3, "tags.count": 32}, "multiple of tags.piles = 3"),
 ])

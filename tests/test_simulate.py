@@ -45,7 +45,10 @@ def test_rows_are_tidy_and_consistent(cfg):
         assert np.all(np.diff(times) >= 0) and (len(times) == 0 or times[-1] <= r.duration_s)
         assert r.tags_per_hour == pytest.approx(r.tags_collected / (r.duration_s / 3600))
         assert r.duration_s == 600.0
-        assert (r.first_delivery_s == times[0]) if len(times) else np.isnan(r.first_delivery_s)
+        if len(times):
+            assert r.first_delivery_s == times[0] and not r.first_delivery_censored
+        else:  # censored at the run's end, not dropped
+            assert r.first_delivery_s == r.duration_s and r.first_delivery_censored
 
 
 def test_summary_is_mean_and_standard_error():
@@ -59,15 +62,17 @@ def test_trace_has_every_robot_and_the_drone_every_tick(cfg):
     res = simulate(cfg, replicates=2, seed=3, trace=True, progress=False)
     tr = res.trace
     assert list(tr.columns) == list(TRACE_COLUMNS)
-    ticks = 1200
+    ticks = 6000
     assert len(tr) == 2 * ticks * (cfg["robots.count"] + 1)
     robots = tr[tr.agent == "robot"]
-    assert set(robots.state.unique()) <= {"departing", "searching", "returning"}
+    assert set(robots.state.unique()) == {"departing", "searching", "scanning", "returning",
+                                          "at_nest"}
     assert robots.x_m.between(0, 2.5).all() and robots.y_m.between(0, 2.5).all()
-    # robots move at most one cell (8 cm, diagonal: 11.3 cm) per tick
+    # at 37.7 cm/s a robot crosses a 7.58 cm cell in 0.2 s: at most one cell per 0.1 s tick
+    cell = cfg["cell_m"]
     for (_, _), g in robots.groupby(["replicate", "agent_id"]):
         step = np.hypot(np.diff(g.x_m), np.diff(g.y_m))
-        assert step.max() <= 0.08 * np.sqrt(2) + 1e-9
+        assert step.max() <= cell * np.sqrt(2) + 1e-9
 
 
 def test_run_once_is_a_pure_function_of_config_and_seed(cfg):

@@ -34,7 +34,7 @@ from abm.fields import (
     read_toml,
     world_of,
 )
-from abm.foraging.params import RULE_SETS, RuleSet, rule_set
+from abm.foraging.params import RULE_SETS, RuleSet, convert, convert_vector, rule_set
 
 WORLD = "foraging"
 
@@ -50,16 +50,49 @@ FIELDS: tuple[Field, ...] = (
           0.0, 100.0, open_low=True),
     Field("arena.width_m", "float", 2.5, "m", "arena width (x)", 0.0, 1e5, open_low=True),
     Field("arena.height_m", "float", 2.5, "m", "arena height (y)", 0.0, 1e5, open_low=True),
+    Field("arena.shape", "str", "square", "",
+          "square (walls at the arena's edges) or circle (a virtual fence of diameter "
+          "arena.width_m inscribed in the arena: uninformed departures head for a random "
+          "point on it, and a searching robot outside it is steered back)",
+          choices=("square", "circle")),
     Field("robots.count", "int", 2, "robots", "number of ground robots", 1, 100000),
-    Field("search.delay_ticks", "int", 4, "ticks",
-          "iant13: ticks per search step (the original SEARCH_DELAY)", 1, 10000),
-    Field("search.turn_every", "int", 3, "steps",
-          "iant13: search steps per turn of the correlated random walk", 1, 10000),
+    Field("robots.speed_m_s", "float", 0.16, "m/s",
+          "travel speed out to a target and home (one cell per cell_m / speed)",
+          0.0, 1e4, open_low=True),
+    Field("robots.drop_check_s", "float", 0.5, "s",
+          "travel time between two give-up checks while driving out (walkDropRate, "
+          "trailDropRate, travelGiveUpProbability)", 0.0, 3600.0, open_low=True),
+    Field("robots.nest_radius_m", "float", 0.0, "m",
+          "a returning robot is home within this distance of the nest centre (0: on the "
+          "nest cell)", 0.0, 1e5),
     Field("robots.nest_time_s", "float", 0.0, "s",
           "pause at the nest after each trip (drop the tag, localise, talk to the server)",
           0.0, 3600.0),
+    Field("search.step_s", "float", 2.0, "s",
+          "time of one search step (one cell) and its fixed pauses, turning excluded",
+          0.0, 3600.0, open_low=True),
+    Field("search.turn_every", "int", 3, "steps",
+          "iant13: search steps per turn of the correlated random walk", 1, 10000),
+    Field("search.turn_s", "float", 0.0, "s",
+          "time of one turning pass; a turn of |dtheta| takes floor(|dtheta| / "
+          "search.turn_chunk_rad) + 1 passes", 0.0, 3600.0),
+    Field("search.turn_chunk_rad", "float", 0.7863981633974483, "rad",
+          "largest turn of one turning pass", 0.0, 7.0, open_low=True),
+    Field("search.turn_s_per_rad", "float", 0.0, "s/rad", "rotation time per radian turned",
+          0.0, 3600.0),
+    Field("search.look_while_turning", "bool", False, "",
+          "look at the cell ahead after every turning pass, not only after the step"),
+    Field("search.pickup_radius_m", "float", 0.0, "m",
+          "0: a robot sees the next cell along its heading; > 0: every cell whose centre "
+          "lies within this distance of its own", 0.0, 1e5),
     Field("search.neighbour_scan_s", "float", 0.0, "s",
           "pause after finding a tag, scanning for its neighbours", 0.0, 3600.0),
+    Field("search.localise_rate", "float", 0.0, "1/step",
+          "after k search steps without one, the robot re-localises with probability "
+          "1 - exp(-rate k)", 0.0, 1000.0),
+    Field("search.localise_s", "float", 0.0, "s",
+          "time one re-localisation takes (also spent by every search that gives up)",
+          0.0, 3600.0),
     Field("tags.layout", "str", "clusters", "",
           "power_law / clustered / random (iAnt-Sim pile rules) or clusters (explicit sizes)",
           choices=("power_law", "clustered", "random", "clusters")),
@@ -77,13 +110,21 @@ FIELDS: tuple[Field, ...] = (
     Field("tags.nest_clearance_m", "float", 0.0, "m",
           "minimum distance of a pile centre from the nest", 0.0, 1e5),
     Field("error.model", "str", "none", "",
-          "sensor error: none, or observed (localisation/travel error and detection "
-          "probabilities measured on the iAnts)", choices=("none", "observed")),
+          "sensor error: none, or observed (the localisation and travel error measured on "
+          "the iAnts)", choices=("none", "observed")),
+    Field("error.tag_detection", "float", 1.0, "",
+          "chance of seeing a tag looked at (0.55 when not given and error.model = "
+          "observed)", 0.0, 1.0),
+    Field("error.neighbour_detection", "float", 1.0, "",
+          "chance of counting a neighbouring tag (0.43 when not given and error.model = "
+          "observed)", 0.0, 1.0),
     Field("pheromones.removal_threshold", "float", 0.001, "weight",
           "pheromones weaker than this are forgotten", 0.0, 1.0),
     Field("drone.enabled", "bool", False, "", "fly the aerial drone"),
     Field("drone.speed_m_s", "float", 0.3, "m/s", "drone ground speed along its lawnmower path",
           0.0, 1e4, open_low=True),
+    Field("drone.look_s", "float", 0.5, "s", "time between two looks of the drone's camera",
+          0.0, 3600.0, open_low=True),
     Field("drone.altitude_m", "float", 1.5, "m", "hover altitude (recorded; sets no geometry)",
           0.0, 1e4, open_low=True),
     Field("drone.view_radius_m", "float", 0.5, "m", "Xi: radius of the camera disk on the ground",
@@ -102,27 +143,44 @@ FIELDS: tuple[Field, ...] = (
           "piles at least this big carry a roundel the drone can see", 1, 10**7),
 )
 SCHEMA = Schema(FIELDS, tables=("parameters",))
+#: Detection probabilities of iAnt-Sim HEAD's observed error model (SensorError.m
+#: initObserved; facts 2.5), used when error.model = "observed" leaves them out.
+OBSERVED_DETECTION = {"tag": 0.55, "neighbour": 0.43}
 FIELD_BY_KEY: dict[str, Field] = SCHEMA.by_key
 
 
 # ------------------------------------------------------------- the config --
+#: The ``[parameters]`` key that names the parameter set's time base (s).
+TICK_KEY = "tick_s"
+#: Bounds of a parameter set's time base.
+TICK_LOW, TICK_HIGH = 0.0, 3600.0
+
+
 @dataclass(frozen=True)
 class Config:
     """A validated foraging-world config.
 
     ``values`` maps every field's dotted key to its value (``cfg["robots.count"]``
     reads one); ``parameters`` is the controller's parameter vector in schema
-    order (``parameter_dict`` gives it by name); ``parameter_sources`` says
-    where each parameter came from (``default``, a file, ``--set``), and is
-    recorded in every output's provenance.
+    order (``parameter_dict`` gives it by name), its per-tick rates counted
+    in ticks of ``parameters_tick_s`` seconds (the set's time base; the world
+    converts them to its own tick once, see :mod:`abm.foraging.params`);
+    ``parameter_sources`` says where each parameter (and ``tick_s``) came
+    from (``default``, a file, ``--set``), and is recorded in every output's
+    provenance.
     """
 
     values: Mapping[str, Any]
     parameters: np.ndarray
     source: str = "<defaults>"
     parameter_sources: Mapping[str, str] = field(default_factory=dict, compare=False)
+    parameters_tick_s: float | None = None
     #: The world this config belongs to (``abm.worlds``).
     world: ClassVar[str] = WORLD
+
+    def __post_init__(self):
+        if self.parameters_tick_s is None:
+            object.__setattr__(self, "parameters_tick_s", self.rule_set.default_tick_s)
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -136,9 +194,10 @@ class Config:
         return self.rule_set.as_dict(self.parameters)
 
     def to_dict(self) -> dict[str, Any]:
-        """Nested dict (TOML layout) of the resolved config."""
+        """Nested dict (TOML layout) of the resolved config; ``[parameters]`` leads
+        with the set's ``tick_s``."""
         out = nested(self.values)
-        out["parameters"] = self.parameter_dict
+        out["parameters"] = {TICK_KEY: float(self.parameters_tick_s), **self.parameter_dict}
         return out
 
     def to_toml(self) -> str:
@@ -155,7 +214,10 @@ class Config:
 
     def with_overrides(self, overrides: Mapping[str, Any] | Iterable[str]) -> "Config":
         """A new validated config with dotted-key overrides applied (a mapping, or
-        ``"key=value"`` strings as ``--set`` takes them)."""
+        ``"key=value"`` strings as ``--set`` takes them). ``parameters.tick_s``
+        re-expresses the parameter set in another time base (its per-tick values
+        are converted, their meaning kept); other ``parameters.X`` are taken in the
+        set's (new) time base."""
         overrides = as_overrides(overrides)
         raw = self.to_dict()
         sources = dict(self.parameter_sources)
@@ -164,19 +226,29 @@ class Config:
             sources = {}
         if self.values["tags.layout"] == "clusters":
             del raw["tags"]["count"]  # derived from tags.clusters, not given
-        for key, val in overrides.items():
-            SCHEMA.apply_override(raw, key, val)
-            if key.startswith("parameters."):
-                sources[key.split(".", 1)[1]] = "override"
+        if overrides.get("error.model", self.values["error.model"]) != self.values["error.model"]:
+            for key, measured in (("error.tag_detection", OBSERVED_DETECTION["tag"]),
+                                  ("error.neighbour_detection", OBSERVED_DETECTION["neighbour"])):
+                implied = measured if self.values["error.model"] == "observed" else 1.0
+                if key not in overrides and self.values[key] == implied:
+                    del raw["error"][key.split(".")[1]]  # implied by the old model: re-derive
+        _apply_overrides(raw, overrides, sources, "override")
         return resolve(raw, source=self.source, parameter_sources=sources)
 
     def with_parameters(self, parameters) -> "Config":
         """The same world with other controller parameters: a full vector in schema
-        order, or a mapping of some names to values (the rest are kept). Validated."""
+        order (in this config's time base), or a mapping of some names to values
+        (the rest are kept; a ``tick_s`` key gives the mapping's time base, whose
+        per-tick values are converted to this config's). Validated."""
         rs = self.rule_set
         if isinstance(parameters, Mapping):
-            arr = rs.vector({**self.parameter_dict, **parameters}, "parameters.")
-            changed = set(parameters)
+            given = dict(parameters)
+            tick = given.pop(TICK_KEY, None)
+            if tick is not None:
+                tick = _check_tick(tick, "parameters.")
+                given = _rebased(rs, given, tick, self.parameters_tick_s, "parameters.")
+            arr = rs.vector({**self.parameter_dict, **given}, "parameters.")
+            changed = set(given)
         elif isinstance(parameters, (str, bytes)) or not hasattr(parameters, "__len__"):
             raise ConfigError(f"parameters must be {rs.size} numbers in schema order "
                               f"({', '.join(rs.names)}) or a mapping of names to values; "
@@ -186,7 +258,65 @@ class Config:
             changed = set(rs.names)
         sources = {**self.parameter_sources, **{n: "with_parameters" for n in changed}}
         return Config(values=self.values, parameters=arr, source=self.source,
-                      parameter_sources=sources)
+                      parameter_sources=sources, parameters_tick_s=self.parameters_tick_s)
+
+
+def _check_tick(value: Any, where: str = "parameters.") -> float:
+    """A parameter set's time base, checked: a number in (0, 3600] seconds."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not TICK_LOW < float(value) <= TICK_HIGH:
+        raise ConfigError(f"{where}{TICK_KEY} = {value!r} is not allowed; expected a number in "
+                          f"({TICK_LOW:g}, {TICK_HIGH:g}] (s: the tick the parameters' per-tick "
+                          "rates are counted in)")
+    return float(value)
+
+
+def _rebased(rs: RuleSet, values: Mapping[str, Any], from_tick: float, to_tick: float,
+             where: str = "") -> dict[str, Any]:
+    """``values`` (name -> value, per ``from_tick``) re-expressed per ``to_tick``:
+    every per-time parameter converted, keeping its per-second meaning. A result
+    outside the parameter's bounds is refused."""
+    factor = to_tick / from_tick
+    out = dict(values)
+    for name, val in values.items():
+        if name not in rs.names:
+            continue  # reported as unknown by rs.vector
+        p = rs.params[rs.index(name)]
+        if p.clock is None or factor == 1.0:
+            continue
+        v = p.check(val, where)
+        conv = convert(p, v, factor)
+        if not p.low <= conv <= p.high:
+            raise ConfigError(
+                f"{where}{name} = {v!r} per {from_tick:g} s is {conv!r} per {to_tick:g} s, "
+                f"outside its bounds [{p.low:g}, {p.high:g}]; give it in a time base where "
+                "it fits")
+        out[name] = conv
+    return out
+
+
+def _apply_overrides(raw: dict, overrides: Mapping[str, Any], sources: dict, label: str) -> None:
+    """Apply dotted overrides to a raw (TOML-layout) config. ``parameters.tick_s``
+    first, converting the per-tick values already in ``raw`` to the new base."""
+    key = f"parameters.{TICK_KEY}"
+    if key in overrides:
+        table = raw.get("parameters", {})
+        if not isinstance(table, Mapping):
+            raise ConfigError("[parameters] must be a table of name = value")
+        rs = rule_set(overrides.get("controller", raw.get("controller",
+                                                        FIELD_BY_KEY["controller"].default)))
+        new = _check_tick(overrides[key])
+        old = _check_tick(table.get(TICK_KEY, rs.default_tick_s))
+        given = {k: v for k, v in table.items() if k != TICK_KEY}
+        # the defaults of parameters not given are converted by resolve()
+        raw["parameters"] = {TICK_KEY: new, **_rebased(rs, given, old, new, "parameters.")}
+        sources[TICK_KEY] = label
+    for k, val in overrides.items():
+        if k == key:
+            continue
+        SCHEMA.apply_override(raw, k, val)
+        if k.startswith("parameters."):
+            sources[k.split(".", 1)[1]] = label
 
 
 # ---------------------------------------------------------------- loading --
@@ -203,7 +333,10 @@ def load_config(
     a mapping of dotted keys to values, or an iterable of ``"key=value"``
     strings as given to ``--set`` (values parsed as TOML). ``params_file``
     may hold all or some parameters (:func:`read_parameter_file`); the others
-    keep the config's values. Each parameter's origin is recorded in
+    keep the config's values. A file that records its time base (``tick_s``)
+    and holds every per-tick parameter brings its base along; one that holds
+    only some has them converted to the config's base; one that records none
+    is taken in the config's base. Each parameter's origin is recorded in
     :attr:`Config.parameter_sources`.
     """
     if preset_or_path is not None and _is_run_directory(preset_or_path):
@@ -226,8 +359,8 @@ def load_config(
             raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a "
                               f"{WORLD} world")
     overrides = as_overrides(overrides)
-    table = raw.get("parameters", {})
-    sources = {name: source for name in (table if isinstance(table, Mapping) else ())}
+    table = SCHEMA.table(raw, "parameters")
+    sources = {name: source for name in table}
     if params_file is not None:
         rs, values = read_parameter_file(params_file)
         if "controller" in overrides and overrides["controller"] != rs.name:
@@ -237,13 +370,28 @@ def load_config(
             )
         if raw.get("controller", FIELD_BY_KEY["controller"].default) != rs.name:
             table, sources = {}, {}  # the config's values belong to another rule set
+        base = _check_tick(table.get(TICK_KEY, rs.default_tick_s))
+        file_tick = values.pop(TICK_KEY, None)
+        label = str(params_file)
+        timed = {p.name for p in rs.params if p.clock is not None} & set(values)
+        if file_tick is None:
+            if timed:
+                label += f" (records no tick_s: taken per {base:g} s, the config's)"
+        elif timed == {p.name for p in rs.params if p.clock is not None}:
+            base = file_tick  # every per-tick value is the file's: its base comes along
+            sources[TICK_KEY] = str(params_file)
+        elif timed:
+            values = _rebased(rs, values, file_tick, base, "")
+            label += f" (converted from tick_s = {file_tick:g} s)"
         raw["controller"] = rs.name
-        raw["parameters"] = {**table, **values}
-        sources.update({name: str(params_file) for name in values})
-    for key, val in overrides.items():
-        SCHEMA.apply_override(raw, key, val)
-        if key.startswith("parameters."):
-            sources[key.split(".", 1)[1]] = "--set"
+        given = {k: v for k, v in table.items() if k != TICK_KEY}
+        raw["parameters"] = {TICK_KEY: base, **given, **values}
+        sources.update({name: label for name in values})
+    elif overrides.get("controller", raw.get("controller")) != raw.get(
+            "controller", FIELD_BY_KEY["controller"].default):
+        raw.pop("parameters", None)  # the file's set belongs to another rule set
+        sources = {}
+    _apply_overrides(raw, overrides, sources, "--set")
     return resolve(raw, source=source, parameter_sources=sources)
 
 
@@ -255,13 +403,41 @@ def _is_run_directory(p) -> bool:
 def resolve(raw: Mapping[str, Any], source: str = "<dict>",
             parameter_sources: Mapping[str, str] | None = None) -> Config:
     """Validate a nested dict (TOML layout) into a Config."""
+    _refuse_legacy_keys(raw)
     values, given = SCHEMA.check(raw)
     _check_consistency(values, given)
     rs = rule_set(values["controller"])
-    vec = rs.vector(SCHEMA.table(raw, "parameters"), "parameters.")
+    table = dict(SCHEMA.table(raw, "parameters"))
+    tick = _check_tick(table.pop(TICK_KEY, rs.default_tick_s))
+    # The schema's defaults are per rule-set default tick: keep their meaning.
+    factor = tick / rs.default_tick_s
+    vec = convert_vector(rs, rs.defaults(), {"tick": factor, "check": factor})
+    for key, val in table.items():
+        if key not in rs.names:
+            raise ConfigError(f"unknown parameter parameters.{key} for controller {rs.name}; "
+                              f"known: {TICK_KEY}, {', '.join(rs.names)}")
+        i = rs.index(key)
+        vec[i] = rs.params[i].check(val, "parameters.")
     known = dict(parameter_sources or {})
     sources = {n: known.get(n, "default") for n in rs.names}
-    return Config(values=values, parameters=vec, source=source, parameter_sources=sources)
+    sources[TICK_KEY] = known.get(TICK_KEY, "default")
+    return Config(values=values, parameters=vec, source=source, parameter_sources=sources,
+                  parameters_tick_s=tick)
+
+
+#: Keys of older configs that were replaced, with what to write instead.
+LEGACY_KEYS = {
+    "search.delay_ticks": "search.delay_ticks was replaced by search.step_s (seconds per "
+                          "search step: delay_ticks * tick_s)",
+}
+
+
+def _refuse_legacy_keys(raw: Mapping[str, Any]) -> None:
+    for key, message in LEGACY_KEYS.items():
+        head, _, name = key.partition(".")
+        section = raw.get(head)
+        if isinstance(section, Mapping) and name in section:
+            raise ConfigError(message)
 
 
 def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
@@ -291,11 +467,30 @@ def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
                 f"arena.{axis}_m = {v[f'arena.{axis}_m']} is {cells} cells of cell_m = "
                 f"{v['cell_m']}; allowed: at least 3 cells"
             )
-    cells = round(v["arena.width_m"] / v["cell_m"]) * round(v["arena.height_m"] / v["cell_m"])
+    width = round(v["arena.width_m"] / v["cell_m"])
+    height = round(v["arena.height_m"] / v["cell_m"])
+    cells = width * height
+    where = "the arena"
+    if v["arena.shape"] == "circle":  # the cells inside the fence (facts 1.9)
+        r = v["arena.width_m"] / 2.0 / v["cell_m"]
+        xs, ys = np.meshgrid(np.arange(width) - width // 2, np.arange(height) - height // 2)
+        cells = int(np.count_nonzero(xs * xs + ys * ys <= r * r))
+        where = "the fence"
     if v["tags.count"] > cells - 1:
         raise ConfigError(
-            f"tags.count = {v['tags.count']} does not fit: the arena has {cells - 1} free cells"
+            f"tags.count = {v['tags.count']} does not fit: {where} has {cells - 1} free cells"
         )
+    if v["arena.shape"] == "circle" and v["arena.width_m"] != v["arena.height_m"]:
+        raise ConfigError(
+            f"arena.shape = 'circle' needs a square arena (the fence is inscribed in it); "
+            f"got arena.width_m = {v['arena.width_m']} and arena.height_m = "
+            f"{v['arena.height_m']}")
+    if v["error.model"] == "observed":
+        # the detection probabilities measured with the error (facts 2.5), unless given
+        for key, measured in (("error.tag_detection", OBSERVED_DETECTION["tag"]),
+                              ("error.neighbour_detection", OBSERVED_DETECTION["neighbour"])):
+            if key not in given:
+                v[key] = measured
     ticks = round(v["duration_s"] / v["tick_s"])
     if ticks < 1:
         raise ConfigError(
@@ -316,7 +511,10 @@ def read_parameter_file(path: str | Path) -> tuple[RuleSet, dict[str, float]]:
     the last row is used) and ``.toml`` (a ``[parameters]`` table and an
     optional ``controller``). The rule set is taken from ``controller`` or
     recognised from the names; every value is checked against its bounds.
-    Raises ConfigError for anything malformed or unknown.
+    The set's time base (``tick_s``: a top-level key of the JSON, beside
+    ``parameters``, or a key of the TOML ``[parameters]`` table) is returned
+    among the values when the file records it. Raises ConfigError for
+    anything malformed or unknown.
     """
     path = Path(path)
     if path.is_dir():
@@ -337,21 +535,26 @@ def read_parameter_file(path: str | Path) -> tuple[RuleSet, dict[str, float]]:
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: expected a JSON object of parameter names to values")
         controller = data.get("controller")
+        tick = data.get(TICK_KEY)
         if "parameters" in data:
             data = data["parameters"]
             if not isinstance(data, dict):
                 raise ConfigError(f"{path}: 'parameters' must be an object of name: value")
         values = {k: v for k, v in data.items() if k != "controller"}
+        if tick is not None:
+            values.setdefault(TICK_KEY, tick)
     elif suffix == ".toml":
         data = read_toml(path)
         controller = data.get("controller")
         values = data.get("parameters", {k: v for k, v in data.items() if k != "controller"})
         if not isinstance(values, dict):
             raise ConfigError(f"{path}: [parameters] must be a table of name = value")
+        values = dict(values)
     elif suffix == ".csv":
         values = _read_parameter_csv(path)
     else:
         raise ConfigError(f"{path}: unknown parameter file type {suffix!r}; use .json, .csv or .toml")
+    tick = values.pop(TICK_KEY, None)
     rs = _rule_set_for(values, controller, path)
     extra = [k for k in values if k not in rs.names]
     if extra:
@@ -360,7 +563,10 @@ def read_parameter_file(path: str | Path) -> tuple[RuleSet, dict[str, float]]:
     if not values:
         raise ConfigError(f"{path}: holds no parameters")
     vec = rs.vector(values, "")
-    return rs, {n: float(vec[rs.index(n)]) for n in values}
+    out = {n: float(vec[rs.index(n)]) for n in values}
+    if tick is not None:
+        out[TICK_KEY] = _check_tick(tick, f"{path}: ")
+    return rs, out
 
 
 def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
@@ -368,10 +574,16 @@ def load_parameter_file(path: str | Path) -> tuple[RuleSet, np.ndarray]:
     (rule set, vector in schema order). As :func:`read_parameter_file`, but
     every parameter of the rule set must be given."""
     rs, values = read_parameter_file(path)
+    values.pop(TICK_KEY, None)
     missing = [n for n in rs.names if n not in values]
     if missing:
         raise ConfigError(f"{path}: missing {rs.name} parameters: {', '.join(missing)}")
     return rs, rs.vector(values, "")
+
+
+def parameter_file_tick(path: str | Path) -> float | None:
+    """The time base (s) a parameter file records for its per-tick rates, or None."""
+    return read_parameter_file(path)[1].get(TICK_KEY)
 
 
 _CSV_IGNORED = {"tagsCollected", "fitness", "generation"}

@@ -62,8 +62,9 @@ class TagLayout:
 
 
 def place(sizes, width, height, nest, radius_cells, min_sep_cells, nest_clear_cells,
-          stream) -> TagLayout:
-    """Place piles of ``sizes`` with the layout stream ``stream`` (uint64[1, 2])."""
+          stream, fence_cells: float = 0.0) -> TagLayout:
+    """Place piles of ``sizes`` with the layout stream ``stream`` (uint64[1, 2]),
+    inside a circular fence of radius ``fence_cells`` around the nest if > 0."""
     n = int(sizes.sum())
     tag_x = np.zeros(n, np.int64)
     tag_y = np.zeros(n, np.int64)
@@ -72,7 +73,7 @@ def place(sizes, width, height, nest, radius_cells, min_sep_cells, nest_clear_ce
     cx = np.zeros(len(sizes), np.int64)
     cy = np.zeros(len(sizes), np.int64)
     status = place_tags(sizes, width, height, nest[0], nest[1], int(radius_cells),
-                        float(min_sep_cells), float(nest_clear_cells), stream,
+                        float(min_sep_cells), float(nest_clear_cells), float(fence_cells), stream,
                         tag_x, tag_y, tag_c, grid, cx, cy, MAX_TRIES)
     if status != PLACED:
         what = "pile centres" if status == NO_ROOM_FOR_CENTRE else "tags"

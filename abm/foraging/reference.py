@@ -21,8 +21,10 @@ from abm.foraging.world import World
 from abm.rng import PCG32
 
 NONE, PHEROMONE, MEMORY = 0, 1, 2
-DEPARTING, SEARCHING, RETURNING = 0, 1, 2
+DEPARTING, SEARCHING, RETURNING, SCANNING, AT_NEST = 0, 1, 2, 3, 4
 TWO_PI = 2.0 * math.pi
+FENCE_ARC = 359.0 * math.pi / 180.0
+ONE = 1 << 20  # one tick of robot time (the kernel's FP_ONE)
 NEIGHBOURS = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
 
 
@@ -32,6 +34,10 @@ def _round(v: float) -> int:
 
 def _wrap(h: float) -> float:
     return h - TWO_PI * math.floor(h / TWO_PI)
+
+
+def _signed(a: float) -> float:
+    return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 def _clip01(p: float) -> float:
@@ -116,11 +122,14 @@ class Robot:
     informed: int = NONE
     t_search: int = 0
     moves: int = 0
-    delay: int = 0
+    busy: int = 0  # robot time used beyond the current tick, ONE per tick
     heading: float = 0.0
     carrying: int | None = None
     neighbours: int = -1
     site: tuple[int, int] = (0, 0)
+    driven: int = 0  # travel time since the last give-up check
+    since_localised: int = 0
+    picked_at: int = -1
 
 
 @dataclass
@@ -130,17 +139,18 @@ class Pheromone:
     weight: float
     updated: int
     decays: bool
+    log: int = -1  # its row in the lay log
 
 
 @dataclass
 class ReferenceResult:
     """What the reference run recorded (the kernel records the same)."""
 
-    deliveries: list[tuple[int, int, int]] = field(default_factory=list)  # tick, robot, tag
-    trace: list[list[tuple[int, int, int]]] = field(default_factory=list)  # per tick: x, y, state
+    deliveries: list[tuple[int, int, int, int]] = field(default_factory=list)  # tick, robot, tag, picked
+    trace: list[list[tuple[int, int, int, int]]] = field(default_factory=list)  # per tick: x, y, state, carry
     drone_trace: list[tuple[float, float]] = field(default_factory=list)
     pheromones: list[Pheromone] = field(default_factory=list)  # the list at the end
-    lay_log: list[tuple[int, int, int, int]] = field(default_factory=list)  # tick, x, y, source
+    lay_log: list[tuple[int, ...]] = field(default_factory=list)  # tick, x, y, source, removed
     turns: list[tuple[int, int, int, float]] = field(default_factory=list)  # robot, informed, t, angle
 
 
@@ -209,8 +219,14 @@ class ReferenceRun:
         r.x, r.y = chosen
 
     def random_edge(self):
+        s = self.s
+        if s.circle:
+            phi = self.world_rng.uniform() * FENCE_ARC
+            x = _round(s.nest_x + s.fence_r * math.cos(phi))
+            y = _round(s.nest_y + s.fence_r * math.sin(phi))
+            return min(max(x, 0), s.width - 1), min(max(y, 0), s.height - 1)
         side = self.world_rng.randint(4)
-        w, h = self.s.width, self.s.height
+        w, h = s.width, s.height
         if side == 0:
             return self.world_rng.randint(w), 0
         if side == 1:
@@ -230,8 +246,8 @@ class ReferenceRun:
         return _round(px), _round(py)
 
     def lay(self, x, y, weight, decays, tick, source):
-        self.pheromones.append(Pheromone(x, y, weight, tick, decays))
-        self.out.lay_log.append((tick, x, y, source))
+        self.pheromones.append(Pheromone(x, y, weight, tick, decays, len(self.out.lay_log)))
+        self.out.lay_log.append([tick, x, y, source, -1])
 
     def pick_pheromone(self, tick):
         rate = self.params["decayRate" if self.iant else "pheromoneDecayRate"]
@@ -243,8 +259,9 @@ class ReferenceRun:
                 if dt > 0:
                     w = w * (1.0 - rate) ** float(dt) if self.iant else w * math.exp(-rate * dt)
                 if w < self.s.ph_threshold:
+                    self.out.lay_log[p.log][4] = tick
                     continue
-            alive.append(Pheromone(p.x, p.y, w, tick, p.decays))
+            alive.append(Pheromone(p.x, p.y, w, tick, p.decays, p.log))
         self.pheromones = alive
         if not alive:
             return None
@@ -260,21 +277,71 @@ class ReferenceRun:
         return alive[-1]
 
     # ------------------------------------------------------------- robots --
-    def cpfa_turn(self, i, r: Robot):
-        d = self.deciders[i].turn_angle(r.informed, r.t_search)
-        self.out.turns.append((i, r.informed, r.t_search, d))
-        r.t_search += 1
-        r.heading = _wrap(r.heading + d)
-        r.delay += math.floor(abs(d) / (math.pi / 4.0 + 0.001)) + 1
+    def turn_time(self, a: float) -> int:
+        """Robot time of a turn of |dtheta| = a: passes and rotation."""
+        s = self.s
+        c = 0
+        if s.pass_cost > 0:
+            c += (math.floor(a / s.turn_chunk) + 1) * s.pass_cost
+        if s.rad_cost > 0.0:
+            c += math.floor(a * s.rad_cost + 0.5)
+        return c
 
-    def start_walk(self, i, r: Robot, informed):
-        r.state, r.informed, r.moves = SEARCHING, informed, 0
+    def bend_inside(self, r: Robot, d: float) -> float:
+        """The turn d bent back toward the nest outside a circular fence."""
+        s = self.s
+        if not s.circle:
+            return d
+        dx, dy = float(s.nest_x - r.x), float(s.nest_y - r.y)
+        excess = math.sqrt(dx * dx + dy * dy) - s.fence_r
+        if excess <= 0.0:
+            return d
+        goal = r.heading + d
+        goal += (1.0 - math.exp(-s.fence_gain * excess)) * _signed(math.atan2(dy, dx) - goal)
+        return _signed(goal - r.heading)
+
+    def do_turn(self, r: Robot, d: float, tick) -> tuple[int, bool]:
+        """Turn by d; (robot time, whether a tag was found while turning)."""
+        s = self.s
+        if s.pass_cost == 0 and s.rad_cost == 0.0 and not s.look_turning:
+            r.heading = _wrap(r.heading + d)
+            return 0, False
+        e = d if -math.pi <= d <= math.pi else _signed(d)
+        a = abs(e)
+        if s.look_turning:
+            h0, sign = r.heading, (1.0 if e >= 0.0 else -1.0)
+            for i in range(1, math.floor(a / s.turn_chunk) + 2):
+                done = min(i * s.turn_chunk, a)
+                r.heading = _wrap(h0 + sign * done)
+                if self.look(r, tick):
+                    return i * s.pass_cost + math.floor(done * s.rad_cost + 0.5), True
+        else:
+            r.heading = _wrap(r.heading + d)
+        return self.turn_time(a), False
+
+    def maybe_localise(self, r: Robot) -> int:
+        s = self.s
+        if s.localise_rate <= 0.0 or r.since_localised <= 0:
+            return 0
+        if self.world_rng.uniform() < 1.0 - math.exp(-s.localise_rate * r.since_localised):
+            r.since_localised = 0
+            return s.localise_cost
+        return 0
+
+    def start_walk(self, i, r: Robot, informed) -> int:
+        r.state, r.informed, r.moves, r.since_localised = SEARCHING, informed, 0, 0
         if (r.x, r.y) == (self.s.nest_x, self.s.nest_y):
             r.heading = self.world_rng.uniform() * TWO_PI
         else:
             r.heading = _wrap(math.atan2(float(r.y - self.s.nest_y), float(r.x - self.s.nest_x)))
-        if not self.iant:
-            self.cpfa_turn(i, r)
+        if self.iant:
+            return 0
+        d = self.deciders[i].turn_angle(r.informed, r.t_search)
+        self.out.turns.append((i, r.informed, r.t_search, d))
+        r.t_search += 1
+        d = self.bend_inside(r, d)
+        r.heading = _wrap(r.heading + d)
+        return self.turn_time(abs(_signed(d)))
 
     def walk_one_cell(self, r: Robot):
         h = r.heading
@@ -284,13 +351,8 @@ class ReferenceRun:
             nx, ny = _round(r.x + math.cos(h)), _round(r.y + math.sin(h))
         r.heading, r.x, r.y = h, nx, ny
 
-    def look(self, r: Robot):
-        lx, ly = _round(r.x + math.cos(r.heading)), _round(r.y + math.sin(r.heading))
-        tag = self.tag_at.get((lx, ly))
-        if tag is None or tag in self.picked:
-            return
-        if self.world_rng.uniform() >= self.s.p_tag:
-            return
+    def take(self, r: Robot, lx, ly, tick):
+        tag = self.tag_at[(lx, ly)]
         self.picked.add(tag)
         count = 0
         for dy in (-1, 0, 1):
@@ -300,43 +362,83 @@ class ReferenceRun:
                     if self.world_rng.uniform() < self.s.p_neighbour:
                         count += 1
         s = self.s
-        r.carrying, r.neighbours = tag, count
+        r.carrying, r.neighbours, r.picked_at = tag, count, tick
         r.site = self.noisy(lx, ly, s.loc_ax, s.loc_bx, s.loc_ay, s.loc_by)
-        r.state, r.target = RETURNING, (s.nest_x, s.nest_y)
-        r.delay += s.scan_ticks
+        r.state = SCANNING if s.scan_cost > 0 else RETURNING
+        r.target = (s.nest_x, s.nest_y)
 
-    def search(self, i, r: Robot):
+    def free_tag(self, x, y) -> bool:
+        tag = self.tag_at.get((x, y))
+        return tag is not None and tag not in self.picked
+
+    def look(self, r: Robot, tick) -> bool:
+        s = self.s
+        if s.pickup_r2 > 0.0:
+            k = s.pickup_reach
+            for dy in range(-k, k + 1):
+                for dx in range(-k, k + 1):
+                    cx, cy = r.x + dx, r.y + dy
+                    if not self.inside(cx, cy) or dx * dx + dy * dy > s.pickup_r2:
+                        continue
+                    if self.free_tag(cx, cy) and self.world_rng.uniform() < s.p_tag:
+                        self.take(r, cx, cy, tick)
+                        return True
+            return False
+        lx, ly = _round(r.x + math.cos(r.heading)), _round(r.y + math.sin(r.heading))
+        if not self.free_tag(lx, ly):
+            return False
+        if self.world_rng.uniform() >= s.p_tag:
+            return False
+        self.take(r, lx, ly, tick)
+        return True
+
+    def search(self, i, r: Robot, tick) -> int:
+        s = self.s
         if self.deciders[i].search_giveup():
-            r.state, r.target = RETURNING, (self.s.nest_x, self.s.nest_y)
-            return
+            r.state, r.target = RETURNING, (s.nest_x, s.nest_y)
+            return ONE + s.localise_cost
         if self.iant:
-            if r.moves % self.s.turn_every == 0:
+            spent = 0
+            if r.moves % s.turn_every == 0:
                 if r.informed != NONE:
                     r.t_search += 1
                 d = self.deciders[i].turn_angle(r.informed, r.t_search)
                 self.out.turns.append((i, r.informed, r.t_search, d))
-                r.heading = _wrap(r.heading + d)
+                loc = self.maybe_localise(r)
+                spent, found = self.do_turn(r, self.bend_inside(r, d), tick)
+                if found:
+                    return spent + loc + ONE + s.scan_cost
+                spent += loc
+            else:
+                spent = self.maybe_localise(r)
             r.moves += 1
             self.walk_one_cell(r)
-            self.look(r)
-            if r.carrying is None:
-                r.delay = self.s.search_delay - 1
-        else:
-            self.walk_one_cell(r)
-            self.cpfa_turn(i, r)
-            self.look(r)
+            if self.look(r, tick):
+                return spent + ONE + s.scan_cost
+            r.since_localised += 1
+            return s.step_cost + spent
+        self.walk_one_cell(r)
+        d = self.deciders[i].turn_angle(r.informed, r.t_search)
+        self.out.turns.append((i, r.informed, r.t_search, d))
+        r.t_search += 1
+        loc = self.maybe_localise(r)
+        spent, found = self.do_turn(r, self.bend_inside(r, d), tick)
+        if found or (not s.look_turning and self.look(r, tick)):
+            return s.step_cost + loc + s.scan_cost
+        r.since_localised += 1
+        return s.step_cost + spent + loc
 
     def send(self, r: Robot, x, y, informed):
         s = self.s
         r.target = self.noisy(x, y, s.trv_ax, s.trv_bx, s.trv_ay, s.trv_by)
         r.informed = informed
 
-    def home(self, i, r: Robot, tick):
+    def home(self, i, r: Robot, tick) -> int:
         dec = self.deciders[i]
         found = r.carrying is not None
         n = r.neighbours
         if found:
-            self.out.deliveries.append((tick, i, r.carrying))
+            self.out.deliveries.append((tick, i, r.carrying, r.picked_at))
         go = None
         if self.iant:
             if found:
@@ -366,26 +468,56 @@ class ReferenceRun:
             self.send(r, r.site[0], r.site[1], MEMORY)
         else:
             r.target, r.informed = self.random_edge(), NONE
-        r.carrying, r.neighbours, r.t_search, r.state = None, -1, 0, DEPARTING
-        r.delay += self.s.nest_ticks
+        r.carrying, r.neighbours, r.picked_at, r.t_search, r.driven = None, -1, -1, 0, 0
+        r.state = AT_NEST if self.s.nest_cost > 0 else DEPARTING
+        return self.s.nest_cost
+
+    def depart(self, i, r: Robot) -> int:
+        s = self.s
+        r.driven += s.cell_cost
+        while r.driven >= s.check_cost:
+            r.driven -= s.check_cost
+            if self.deciders[i].travel_giveup(r.informed):
+                return ONE + self.start_walk(i, r, NONE)
+        self.step_toward(r)
+        if self.iant and (r.x, r.y) == r.target:
+            self.start_walk(i, r, r.informed)
+        return s.cell_cost
+
+    def come_home(self, i, r: Robot, tick) -> int:
+        s = self.s
+
+        def is_home():
+            return (r.x - s.nest_x) ** 2 + (r.y - s.nest_y) ** 2 <= s.nest_r2
+
+        spent = ONE
+        if not is_home():
+            self.step_toward(r)
+            spent = s.cell_cost
+            if not is_home():
+                return spent
+        return spent + self.home(i, r, tick)
 
     def act(self, i, r: Robot, tick):
-        if r.delay > 0:
-            r.delay -= 1
+        if r.busy >= ONE:
+            r.busy -= ONE
             return
-        if r.state == DEPARTING:
-            if self.deciders[i].travel_giveup(r.informed):
-                self.start_walk(i, r, NONE)
-                return
-            self.step_toward(r)
-            if (r.x, r.y) == r.target:
-                self.start_walk(i, r, r.informed)
-        elif r.state == SEARCHING:
-            self.search(i, r)
-        else:
-            self.step_toward(r)
-            if (r.x, r.y) == (self.s.nest_x, self.s.nest_y):
-                self.home(i, r, tick)
+        used = r.busy
+        while used < ONE:
+            if r.state == AT_NEST:
+                r.state = DEPARTING
+            elif r.state == SCANNING:
+                r.state = RETURNING
+            if r.state == DEPARTING:
+                if not self.iant and (r.x, r.y) == r.target:
+                    used += ONE + self.start_walk(i, r, r.informed)
+                else:
+                    used += self.depart(i, r)
+            elif r.state == SEARCHING:
+                used += self.search(i, r, tick)
+            else:
+                used += self.come_home(i, r, tick)
+        r.busy = used - ONE
 
     # -------------------------------------------------------------- drone --
     def fly(self, tick):
@@ -402,6 +534,8 @@ class ReferenceRun:
         self.seg, self.offset = seg, off
         frac = off / length
         self.drone = (ax + frac * (bx - ax), ay + frac * (by - ay))
+        if tick % s.drone_look_every != 0:
+            return
         px, py = self.drone
         for k, (rx, ry) in enumerate(self.roundels):
             if self.reports[k] >= s.max_reports:
@@ -426,9 +560,11 @@ class ReferenceRun:
             for i, r in enumerate(self.robots):
                 self.act(i, r, tick)
             if self.record_trace:
-                self.out.trace.append([(r.x, r.y, r.state) for r in self.robots])
+                self.out.trace.append([(r.x, r.y, r.state, -1 if r.carrying is None else r.carrying)
+                                       for r in self.robots])
                 self.out.drone_trace.append(self.drone)
         self.out.pheromones = list(self.pheromones)
+        self.out.lay_log = [tuple(e) for e in self.out.lay_log]
         return self.out
 
 

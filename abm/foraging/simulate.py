@@ -3,14 +3,19 @@
 ``simulate(config, replicates, seed, jobs)`` runs replicate i from the
 SeedSequence child i of ``seed`` (so results do not depend on ``jobs``), in
 parallel with joblib's loky backend when ``jobs != 1``, and returns one row
-per replicate (:data:`RUN_COLUMNS`) plus, on request, a per-tick trace of
-every agent (:data:`TRACE_COLUMNS`).
+per replicate (:data:`RUN_COLUMNS`) plus, on request, a trace: every agent
+per tick (:data:`TRACE_COLUMNS`), the tag layout with when each tag was
+picked up and delivered (:data:`TAG_COLUMNS`) and every pheromone waypoint
+with when it was laid and dropped (:data:`WAYPOINT_COLUMNS`).
+:func:`run_replicate` is the one-replicate hook the sweeps call
+(``analysis.sweep``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -20,15 +25,26 @@ from abm.foraging.kernels.foraging import run_foraging
 from abm.foraging.kernels.state import (
     C_DELIVERIES,
     C_LOG,
+    D_PICKED,
+    D_ROBOT,
+    D_TAG,
     D_TICK,
+    L_REMOVED,
     L_SOURCE,
+    L_TICK,
+    L_X,
+    L_Y,
+    R_CARRY,
+    R_PICKED,
     SOURCE_DRONE,
     SOURCE_ROBOT,
     STATE_NAMES,
+    T_CARRY,
     T_STATE,
     T_X,
     T_Y,
 )
+from abm.foraging.params import C7_DECAY, CTRL_IANT13, I13_DECAY
 from abm.foraging.world import World, build_world, tick_count
 from abm.seeding import as_seed_sequence, child
 from abm.stats import standard_error
@@ -49,13 +65,14 @@ RUN_COLUMNS = {
     "duration_s": "simulated time, s",
     "tags_collected": "tags delivered to the nest",
     "tags_per_hour": "tags_collected per hour of simulated time, 1/h",
-    "first_delivery_s": "time of the first delivery, s (NaN if none)",
+    "first_delivery_s": "time of the first delivery, s (the run's end if none: censored)",
+    "first_delivery_censored": "no tag was delivered: first_delivery_s is the run's end",
     "delivery_times_s": "time of each delivery, s (list)",
     "robot_pheromones": "pheromone waypoints laid by robots",
     "drone_waypoints": "waypoints laid by the drone",
 }
 
-#: Columns of the trace table (``--trace``).
+#: Columns of the trace's agent table (``--trace FILE``): one row per agent per tick.
 TRACE_COLUMNS = {
     "replicate": "replicate index",
     "tick": "tick index (0-based; the state after that tick)",
@@ -64,7 +81,38 @@ TRACE_COLUMNS = {
     "agent_id": "robot index (0 for the drone)",
     "x_m": "position of the cell centre (robots) or of the drone, m from the arena's corner",
     "y_m": "likewise, m",
-    "state": "departing, searching, returning (robots) or flying (drone)",
+    "state": "departing, searching, scanning (counting a find's neighbours), returning, "
+             "at_nest (the nest visit's pause) for robots; flying for the drone",
+    "carrying": "index of the tag the robot carries (the tags table's tag), -1 if none "
+                "(always -1 for the drone)",
+}
+
+#: Columns of the trace's tag table (``FILE`` with ``.tags`` before its suffix).
+TAG_COLUMNS = {
+    "replicate": "replicate index",
+    "tag": "tag index",
+    "x_m": "position of the tag's cell centre, m from the arena's corner",
+    "y_m": "likewise, m",
+    "cluster": "index of its pile (singles are piles of one)",
+    "cluster_size": "tags in its pile",
+    "picked_s": "time it was picked up, s (NaN if never)",
+    "collected_s": "time it was delivered to the nest, s (NaN if never)",
+    "robot": "robot that picked it up (-1 if none)",
+}
+
+#: Columns of the trace's waypoint table (``FILE`` with ``.waypoints`` before its suffix).
+WAYPOINT_COLUMNS = {
+    "replicate": "replicate index",
+    "waypoint": "waypoint index, in the order laid",
+    "source": "robot (a robot's pheromone) or drone (a roundel report)",
+    "x_m": "position of its cell centre, m from the arena's corner",
+    "y_m": "likewise, m",
+    "laid_s": "time it was laid, s",
+    "weight": "weight when laid",
+    "half_life_s": "half-life of its weight, s (inf: it never decays); weight at t is "
+                   "weight * 0.5 ** ((t - laid_s) / half_life_s)",
+    "removed_s": "time the server dropped it, below pheromones.removal_threshold, s (NaN "
+                 "if it was still held at the end; the server notices at its next read)",
 }
 
 
@@ -129,11 +177,21 @@ def _row(config: Config, root_entropy: int, replicate: int, out: RunOutcome) -> 
         "duration_s": float(duration),
         "tags_collected": out.tags_collected,
         "tags_per_hour": out.tags_collected / (duration / 3600.0),
-        "first_delivery_s": float(times[0]) if len(times) else math.nan,
+        "first_delivery_s": float(times[0]) if len(times) else float(duration),
+        "first_delivery_censored": not len(times),
         "delivery_times_s": [float(t) for t in times],
         "robot_pheromones": out.robot_pheromones,
         "drone_waypoints": out.drone_waypoints,
     }
+
+
+def run_replicate(config: Config, seed, replicate: int) -> dict:
+    """One replicate's row (:data:`RUN_COLUMNS`) from the replicate's SeedSequence
+    ``seed``: the hook a sweep calls (``analysis.sweep``), the same rows as
+    :func:`simulate` makes (its ``seed`` column is the sweep's root, given by the
+    caller)."""
+    out = run_once(config, seed)
+    return _row(config, int(as_seed_sequence(seed).entropy), replicate, out)
 
 
 def _trace_frame(world: World, replicate: int) -> pd.DataFrame:
@@ -150,6 +208,7 @@ def _trace_frame(world: World, replicate: int) -> pd.DataFrame:
         "x_m": (tr[:, :, T_X].ravel() + 0.5) * cell,
         "y_m": (tr[:, :, T_Y].ravel() + 0.5) * cell,
         "state": np.asarray(STATE_NAMES)[tr[:, :, T_STATE].ravel()],
+        "carrying": tr[:, :, T_CARRY].ravel().astype(np.int64),
     })
     frames = [robots]
     if world.settings.drone_on:
@@ -162,27 +221,97 @@ def _trace_frame(world: World, replicate: int) -> pd.DataFrame:
             "x_m": (world.trace_drone[:, 0].astype(np.float64) + 0.5) * cell,
             "y_m": (world.trace_drone[:, 1].astype(np.float64) + 0.5) * cell,
             "state": "flying",
+            "carrying": -1,
         }))
     df = pd.concat(frames, ignore_index=True)
-    df["agent"] = df["agent"].astype("category")
+    df["agent"] = pd.Categorical(df["agent"], categories=["robot", "drone"])
     df["state"] = pd.Categorical(df["state"], categories=[*STATE_NAMES, "flying"])
-    return df
+    return df[list(TRACE_COLUMNS)]
+
+
+def _tag_frame(world: World, replicate: int) -> pd.DataFrame:
+    """The layout and each tag's fate (after the run)."""
+    lay, cell, dt = world.layout, world.cell_m, world.tick_s
+    n = len(lay.x)
+    picked = np.full(n, np.nan)
+    collected = np.full(n, np.nan)
+    robot = np.full(n, -1, np.int64)
+    d = world.deliv[: world.counters[C_DELIVERIES]]
+    picked[d[:, D_TAG]] = (d[:, D_PICKED] + 1) * dt
+    collected[d[:, D_TAG]] = (d[:, D_TICK] + 1) * dt
+    robot[d[:, D_TAG]] = d[:, D_ROBOT]
+    for r in range(world.rs.shape[0]):  # carried at the end, not delivered
+        t = world.rs[r, R_CARRY]
+        if t >= 0:
+            picked[t] = (world.rs[r, R_PICKED] + 1) * dt
+            robot[t] = r
+    return pd.DataFrame({
+        "replicate": replicate, "tag": np.arange(n),
+        "x_m": (lay.x + 0.5) * cell, "y_m": (lay.y + 0.5) * cell,
+        "cluster": lay.cluster, "cluster_size": lay.sizes[lay.cluster],
+        "picked_s": picked, "collected_s": collected, "robot": robot,
+    })[list(TAG_COLUMNS)]
+
+
+def half_life_s(world: World) -> float:
+    """Half-life (s) of a robot pheromone's weight in this world (inf without decay)."""
+    p, dt = world.params, world.tick_s
+    if world.settings.controller == CTRL_IANT13:
+        d = p[I13_DECAY]
+        return math.inf if d <= 0.0 else (math.log(0.5) / math.log1p(-d) * dt if d < 1.0 else 0.0)
+    lam = p[C7_DECAY]
+    return math.inf if lam <= 0.0 else math.log(2.0) / lam * dt
+
+
+def _waypoint_frame(world: World, replicate: int) -> pd.DataFrame:
+    """Every waypoint the server was given, and when it dropped it."""
+    log = world.plog[: world.counters[C_LOG]]
+    cell, dt = world.cell_m, world.tick_s
+    drone = log[:, L_SOURCE] == SOURCE_DRONE
+    removed = np.where(log[:, L_REMOVED] >= 0, (log[:, L_REMOVED] + 1) * dt, np.nan)
+    return pd.DataFrame({
+        "replicate": replicate, "waypoint": np.arange(len(log)),
+        "source": pd.Categorical(np.where(drone, "drone", "robot"),
+                                 categories=["robot", "drone"]),
+        "x_m": (log[:, L_X] + 0.5) * cell, "y_m": (log[:, L_Y] + 0.5) * cell,
+        "laid_s": (log[:, L_TICK] + 1) * dt,
+        "weight": np.where(drone, world.settings.waypoint_weight, 1.0),
+        "half_life_s": np.where(drone, math.inf, half_life_s(world)),
+        "removed_s": removed,
+    })[list(WAYPOINT_COLUMNS)]
 
 
 def _replicate(config: Config, root: np.random.SeedSequence, i: int, trace: bool):
     world = build_world(config, child(root, i), trace=trace)
     out = run_world(world)
-    return _row(config, int(root.entropy), i, out), (_trace_frame(world, i) if trace else None)
+    frames = None
+    if trace:
+        frames = (_trace_frame(world, i), _tag_frame(world, i), _waypoint_frame(world, i))
+    return _row(config, int(root.entropy), i, out), frames
+
+
+#: The trace's sibling tables: their name part, inserted before the trace file's suffix.
+TRACE_TABLES = ("tags", "waypoints")
+
+
+def trace_paths(path) -> dict[str, Path]:
+    """Where ``--trace PATH`` writes its tables: ``agents`` at ``PATH``, ``tags`` and
+    ``waypoints`` beside it (``trace.parquet`` -> ``trace.tags.parquet``,
+    ``trace.waypoints.parquet``; the same for ``.csv``)."""
+    p = Path(path)
+    return {"agents": p, **{t: p.with_name(f"{p.stem}.{t}{p.suffix}") for t in TRACE_TABLES}}
 
 
 @dataclass
 class SimulationResult:
-    """Per-replicate rows and, if recorded, the trace."""
+    """Per-replicate rows and, if recorded, the trace's three tables."""
 
     runs: pd.DataFrame
-    trace: pd.DataFrame | None
+    trace: pd.DataFrame | None  # agents per tick (TRACE_COLUMNS)
     config: Config
     seed: int
+    trace_tags: pd.DataFrame | None = None  # TAG_COLUMNS
+    trace_waypoints: pd.DataFrame | None = None  # WAYPOINT_COLUMNS
 
     def summary(self) -> dict:
         """Mean and standard error of tags collected and tags per hour."""
@@ -195,7 +324,8 @@ class SimulationResult:
         return provenance(self.config, self.seed)
 
     def write(self, runs=None, trace=None) -> None:
-        """Write the runs and/or the trace (Parquet or CSV by the name), with provenance."""
+        """Write the runs and/or the trace (Parquet or CSV by the name), with provenance;
+        the trace's tag and waypoint tables go beside it (:func:`trace_paths`)."""
         from abm.io import write_table
 
         meta = self.provenance()
@@ -204,7 +334,10 @@ class SimulationResult:
         if trace is not None:
             if self.trace is None:
                 raise ValueError("no trace was recorded: simulate(..., trace=True)")
-            write_table(self.trace, trace, meta)
+            paths = trace_paths(trace)
+            write_table(self.trace, paths["agents"], meta)
+            write_table(self.trace_tags, paths["tags"], meta)
+            write_table(self.trace_waypoints, paths["waypoints"], meta)
 
 
 def summarize(runs: pd.DataFrame) -> dict:
@@ -246,5 +379,8 @@ def simulate(config: Config, replicates: int = 10, seed=0, jobs: int = 1,
             bar.update()
     bar.close()
     runs = pd.DataFrame([r[0] for r in results], columns=list(RUN_COLUMNS))
-    tr = pd.concat([r[1] for r in results], ignore_index=True) if trace else None
-    return SimulationResult(runs=runs, trace=tr, config=config, seed=int(root.entropy))
+    tables = [None, None, None]
+    if trace:
+        tables = [pd.concat([r[1][k] for r in results], ignore_index=True) for k in range(3)]
+    return SimulationResult(runs=runs, trace=tables[0], config=config, seed=int(root.entropy),
+                            trace_tags=tables[1], trace_waypoints=tables[2])

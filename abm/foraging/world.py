@@ -1,5 +1,7 @@
-"""Build a foraging world from a config: SI units to cells and ticks, the tag
-layout, the drone's lawnmower path, and every state array, allocated once.
+"""Build a foraging world from a config: SI units to cells and ticks (and the
+kernel's fixed-point time), the parameter set's per-tick rates to the world's
+clocks, the tag layout, the drone's lawnmower path, and every state array,
+allocated once.
 
 Seeding (DESIGN.md section 4): a world's root SeedSequence has children
 0 (the tag layout), 1 (the world stream: movement noise, detection, sensor
@@ -22,6 +24,7 @@ from abm.foraging.kernels.state import (
     DEPARTING,
     DR_X,
     DR_Y,
+    FP_ONE,
     N_COUNTERS,
     N_DELIVERY_COLS,
     N_DRONE_COLS,
@@ -31,6 +34,7 @@ from abm.foraging.kernels.state import (
     N_TRACE_COLS,
     R_CARRY,
     R_NEIGH,
+    R_PICKED,
     R_STATE,
     R_TX,
     R_TY,
@@ -39,6 +43,7 @@ from abm.foraging.kernels.state import (
     Settings,
 )
 from abm.foraging.layouts import TagLayout, pile_sizes, place
+from abm.foraging.params import convert_vector
 from abm.rng import (
     decision_seed_from_seedseq,
     decision_stream,
@@ -49,12 +54,16 @@ from abm.seeding import as_seed_sequence, child
 
 # Sensor error measured on the physical iAnts (facts 2.5): SD per axis =
 # max(slope * d + intercept, 0), d the distance from the nest. Intercepts in m.
+# (Its detection probabilities, 0.55 and 0.43, are config fields:
+# error.tag_detection and error.neighbour_detection.)
 OBSERVED_ERROR = {
     "localisation": ((0.164, -0.153), (0.166, -0.161)),
     "travel": ((0.045, 0.0932), (0.173, -0.139)),
-    "p_tag": 0.55,
-    "p_neighbour": 0.43,
 }
+#: The Feb 2013 robots' steering back inside their fence: the goal heading turns
+#: toward the nest by 1 - exp(-3 (r - R) / 100 cm) of the angle (``expCDF((r -
+#: fenceRadius) / 100.0, 3)`` in AntBot's Ant.cpp randomWalk, facts 1.9), per metre.
+FENCE_GAIN_PER_M = 3.0
 
 
 @dataclass
@@ -66,7 +75,7 @@ class World:
 
     config: Config
     settings: Settings
-    params: np.ndarray  # float64, schema order
+    params: np.ndarray  # float64, schema order, rates converted to the world's clocks
     rs: np.ndarray  # int64[R, N_ROBOT_COLS] robot state
     rf: np.ndarray  # float64[R, N_ROBOT_FCOLS] heading (rad), its cosine and sine
     rrng: np.ndarray  # uint64[R, 2] robot decision streams
@@ -90,7 +99,7 @@ class World:
     gains: np.ndarray  # float64[8] scratch
     layout: TagLayout
     roundel_piles: np.ndarray  # pile index of each roundel
-    decision_seeds: np.ndarray  # uint32 per robot (firmware ``seed,<n>``)
+    decision_seeds: np.ndarray  # uint64 per robot (firmware ``seed,<n>``)
     seed_entropy: int
     seed_spawn_key: tuple
 
@@ -126,32 +135,73 @@ def tick_count(config: Config) -> int:
     return round(config["duration_s"] / config["tick_s"])
 
 
+def fixed_time(seconds: float, tick_s: float, at_least: int = 0) -> int:
+    """``seconds`` in the kernel's fixed-point ticks (``FP_ONE`` per tick), rounded."""
+    return max(at_least, round(seconds / tick_s * FP_ONE))
+
+
+def fence_cells(config: Config) -> float:
+    """Radius of a circular fence in cells (0 for a square arena)."""
+    if config["arena.shape"] != "circle":
+        return 0.0
+    return config["arena.width_m"] / 2.0 / config["cell_m"]
+
+
+def kernel_parameters(config: Config) -> np.ndarray:
+    """The parameter vector the kernel uses: each per-time rate converted from the
+    set's time base (``config.parameters_tick_s``) to the world's clock that applies
+    it, so its per-second meaning is kept (:func:`abm.foraging.params.convert`):
+    decays to the tick (``tick_s``), travel give-ups to the check interval
+    (``robots.drop_check_s``)."""
+    base = float(config.parameters_tick_s)
+    return convert_vector(config.rule_set, config.parameters,
+                          {"tick": config["tick_s"] / base,
+                           "check": config["robots.drop_check_s"] / base})
+
+
 def make_settings(config: Config, trace: bool = False) -> Settings:
-    """The kernel's scalar settings, converted to cells and ticks."""
+    """The kernel's scalar settings, converted to cells, ticks and fixed-point time."""
     c = config
     cell = c["cell_m"]
+    dt = c["tick_s"]
     width, height = grid_size(c)
     if c["error.model"] == "observed":
         (lax, lbx), (lay, lby) = OBSERVED_ERROR["localisation"]
         (tax, tbx), (tay, tby) = OBSERVED_ERROR["travel"]
-        p_tag, p_nb = OBSERVED_ERROR["p_tag"], OBSERVED_ERROR["p_neighbour"]
     else:
         lax = lbx = lay = lby = tax = tbx = tay = tby = 0.0
-        p_tag = p_nb = 1.0
     view = c["drone.view_radius_m"] / cell
     bucket = max(view, 1.0)
+    pickup = c["search.pickup_radius_m"] / cell
+    nest_r = c["robots.nest_radius_m"] / cell
     return Settings(
         width=width, height=height, nest_x=width // 2, nest_y=height // 2,
         ticks=tick_count(c), controller=c.rule_set.id,
-        search_delay=int(c["search.delay_ticks"]), turn_every=int(c["search.turn_every"]),
-        scan_ticks=round(c["search.neighbour_scan_s"] / c["tick_s"]),
-        nest_ticks=round(c["robots.nest_time_s"] / c["tick_s"]),
-        p_tag=float(p_tag), p_neighbour=float(p_nb),
+        turn_every=int(c["search.turn_every"]),
+        cell_cost=fixed_time(cell / c["robots.speed_m_s"], dt, 1),
+        check_cost=fixed_time(c["robots.drop_check_s"], dt, 1),
+        step_cost=fixed_time(c["search.step_s"], dt, 1),
+        pass_cost=fixed_time(c["search.turn_s"], dt),
+        turn_chunk=float(c["search.turn_chunk_rad"]),
+        rad_cost=float(c["search.turn_s_per_rad"]) / dt * FP_ONE,
+        look_turning=bool(c["search.look_while_turning"]),
+        timed_turns=bool(c["search.turn_s"] > 0 or c["search.turn_s_per_rad"] > 0
+                         or c["search.look_while_turning"]),
+        scan_cost=fixed_time(c["search.neighbour_scan_s"], dt),
+        nest_cost=fixed_time(c["robots.nest_time_s"], dt),
+        localise_rate=float(c["search.localise_rate"]),
+        localise_cost=fixed_time(c["search.localise_s"], dt),
+        pickup_r2=pickup * pickup, pickup_reach=int(math.floor(pickup)),
+        nest_r2=nest_r * nest_r,
+        circle=c["arena.shape"] == "circle", fence_r=fence_cells(c),
+        fence_gain=FENCE_GAIN_PER_M * cell,
+        p_tag=float(c["error.tag_detection"]), p_neighbour=float(c["error.neighbour_detection"]),
         loc_ax=lax, loc_bx=lbx / cell, loc_ay=lay, loc_by=lby / cell,
         trv_ax=tax, trv_bx=tbx / cell, trv_ay=tay, trv_by=tby / cell,
         ph_threshold=float(c["pheromones.removal_threshold"]),
         drone_on=bool(c["drone.enabled"]),
-        drone_speed=c["drone.speed_m_s"] * c["tick_s"] / cell,
+        drone_speed=c["drone.speed_m_s"] * dt / cell,
+        drone_look_every=max(1, round(c["drone.look_s"] / dt)),
         view_radius=view, phi=c["drone.phi_m"] / cell,
         drone_sigma=c["drone.position_error_m"] / cell,
         waypoint_weight=float(c["drone.waypoint_weight"]),
@@ -210,7 +260,7 @@ def build_layout(config: Config, layout_seed) -> TagLayout:
     return place(sizes, width, height, (width // 2, height // 2),
                  round(config["tags.pile_radius_m"] / cell),
                  config["tags.min_separation_m"] / cell,
-                 config["tags.nest_clearance_m"] / cell, stream)
+                 config["tags.nest_clearance_m"] / cell, stream, fence_cells(config))
 
 
 def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False) -> World:
@@ -227,13 +277,14 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     s = make_settings(config, trace)
     nrob = int(config["robots.count"])
     seeds = np.array([decision_seed_from_seedseq(child(root, 2, i)) for i in range(nrob)],
-                     dtype=np.uint32)
+                     dtype=np.uint64)
     rs = np.zeros((nrob, N_ROBOT_COLS), np.int64)
     rs[:, R_X] = s.nest_x
     rs[:, R_Y] = s.nest_y
     rs[:, R_STATE] = DEPARTING
     rs[:, R_CARRY] = -1
     rs[:, R_NEIGH] = -1
+    rs[:, R_PICKED] = -1
     ntags = len(layout.x)
 
     path = lawnmower_loop(s.width, s.height, config["drone.lane_spacing_m"] / config["cell_m"])
@@ -246,7 +297,7 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     dstate[DR_X], dstate[DR_Y] = path[0]
     tt = s.ticks if trace else 0
     world = World(
-        config=config, settings=s, params=config.parameters.copy(), rs=rs,
+        config=config, settings=s, params=kernel_parameters(config), rs=rs,
         rf=np.tile(np.array([0.0, 1.0, 0.0]), (nrob, 1)),
         rrng=streams_array([decision_stream(int(x)) for x in seeds]),
         grid=layout.grid.copy(),

@@ -2,16 +2,30 @@
 
 Implements the robot state machine of iAnt-Sim (facts 1.3-1.6 for iant13,
 2.3-2.5 for cpfa7) with the fixes of DESIGN.md section 2, the server's
-pheromone waypoints (facts 1.5, 2.4) and the drone of DESIGN.md section 3.
+pheromone waypoints (facts 1.5, 2.4), the drone of DESIGN.md section 3 and
+the clock and arena of the Feb 2013 robots (facts 1.9) where a config asks
+for them (a circular fence, travel give-up checks at an interval of driving
+time, turning passes, re-localisation, a nest radius).
+
+Time: every action returns the time it took in fixed-point ticks
+(``FP_ONE``): travelling one cell ``cell_cost``, a search step
+``step_cost`` plus its turn, a decision that does not move the robot (a
+give-up, the start of a search) one tick, and the pauses of the neighbour
+scan and the nest visit. Each tick a robot acts until its actions have used
+the tick; what they used beyond it is carried (``R_DELAY``) and idles the
+robot in the ticks that follow. With every cost a whole number of ticks this
+is iAnt-Sim's integer delay.
 
 Random draws: each robot's decisions come from its own stream (``rrng[r]``,
 see :mod:`abm.foraging.kernels.decisions`); everything else (goal-step noise, tag
-detection, sensor error, departure targets, the server's roulette, the
-drone) comes from the world stream ``wrng[0]``, in the order this file takes
-them. :mod:`abm.foraging.reference` takes the same draws in the same order.
+detection, sensor error, departure targets, re-localisation, the server's
+roulette, the drone) comes from the world stream ``wrng[0]``, in the order
+this file takes them. :mod:`abm.foraging.reference` takes the same draws in
+the same order.
 
-One tick: the drone moves and looks (if enabled), then robots 0..R-1 act in
-order, then the trace is recorded. State layout: :mod:`abm.foraging.kernels.state`.
+One tick: the drone moves (and looks, every ``drone_look_every`` ticks) if
+enabled, then robots 0..R-1 act in order, then the trace is recorded. State
+layout: :mod:`abm.foraging.kernels.state`.
 """
 
 import math
@@ -32,10 +46,12 @@ from abm.foraging.kernels.decisions import (
 )
 from abm.foraging.kernels.layouts import iround
 from abm.foraging.kernels.state import (
+    AT_NEST,
     C_DELIVERIES,
     C_LOG,
     C_PHEROMONES,
     C_REPORTS_LEFT,
+    D_PICKED,
     D_ROBOT,
     D_TAG,
     D_TICK,
@@ -47,21 +63,27 @@ from abm.foraging.kernels.state import (
     F_COS,
     F_HEADING,
     F_SIN,
+    FP_ONE,
+    L_REMOVED,
     L_SOURCE,
     L_TICK,
     L_X,
     L_Y,
     P_DECAYS,
+    P_ID,
     P_UPDATED,
     P_X,
     P_Y,
     R_CARRY,
+    R_CHECK,
     R_DELAY,
     R_FX,
     R_FY,
     R_INFORMED,
     R_MOVES,
     R_NEIGH,
+    R_PICKED,
+    R_SINCE_LOC,
     R_STATE,
     R_TSEARCH,
     R_TX,
@@ -69,9 +91,11 @@ from abm.foraging.kernels.state import (
     R_X,
     R_Y,
     RETURNING,
+    SCANNING,
     SEARCHING,
     SOURCE_DRONE,
     SOURCE_ROBOT,
+    T_CARRY,
     T_STATE,
     T_X,
     T_Y,
@@ -80,7 +104,9 @@ from abm.foraging.params import C7_DECAY, CTRL_IANT13, I13_DECAY
 from abm.rng import normal, randint, uniform
 
 TWO_PI = 2.0 * math.pi
-TURN_DELAY_STEP = math.pi / 4.0 + 0.001  # cpfa7: one idle tick per 45 degrees turned
+#: Uninformed departures on a circular fence head for polar (R, U[0, 359] degrees),
+#: as the Feb 2013 robots did (``boundedUniform(0, 359)``, facts 1.9).
+FENCE_ARC = 359.0 * math.pi / 180.0
 
 # Goal-step neighbour order (fixed: the reference walks the same order).
 NB_DX = (-1, 0, 1, -1, 1, -1, 0, 1)
@@ -91,6 +117,12 @@ NB_DY = (-1, -1, -1, 0, 0, 1, 1, 1)
 def wrap_angle(h):
     """h modulo 2 pi, in [0, 2 pi)."""
     return h - TWO_PI * math.floor(h / TWO_PI)
+
+
+@nb.njit(cache=True, inline="always")
+def signed_angle(a):
+    """a wrapped to [-pi, pi)."""
+    return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 # ------------------------------------------------------------- movement --
@@ -141,7 +173,14 @@ def goal_step(s, rs, r, wrng, gains):
 
 @nb.njit(cache=True)
 def edge_target(s, wrng):
-    """A uniform cell on a uniformly chosen wall (the uninformed departure goal)."""
+    """The uninformed departure goal: a uniform cell on a uniformly chosen wall
+    (square arena, iAnt-Sim), or a uniform point of the fence (circle, the Feb
+    2013 robots), as the cell nearest to it."""
+    if s.circle:
+        phi = uniform(wrng, 0) * FENCE_ARC
+        x = iround(s.nest_x + s.fence_r * math.cos(phi))
+        y = iround(s.nest_y + s.fence_r * math.sin(phi))
+        return min(max(x, 0), s.width - 1), min(max(y, 0), s.height - 1)
     side = randint(wrng, 0, 4)
     if side == 0:
         return randint(wrng, 0, s.width), 0
@@ -176,26 +215,29 @@ def perturb(s, x, y, ax, bx, ay, by, wrng):
 def add_pheromone(ph, phw, plog, counters, x, y, weight, decays, tick, source):
     """Append a waypoint to the server's list and to the lay log."""
     k = counters[C_PHEROMONES]
+    j = counters[C_LOG]
     ph[k, P_X] = x
     ph[k, P_Y] = y
     ph[k, P_UPDATED] = tick
     ph[k, P_DECAYS] = decays
+    ph[k, P_ID] = j
     phw[k] = weight
     counters[C_PHEROMONES] = k + 1
-    j = counters[C_LOG]
     plog[j, L_TICK] = tick
     plog[j, L_X] = x
     plog[j, L_Y] = y
     plog[j, L_SOURCE] = source
+    plog[j, L_REMOVED] = -1
     counters[C_LOG] = j + 1
 
 
 @nb.njit(cache=True)
-def decay_pheromones(s, params, ph, phw, counters, tick):
+def decay_pheromones(s, params, ph, phw, plog, counters, tick):
     """Decay every decaying waypoint to ``tick`` and drop the weak ones.
 
-    iant13: w (1 - decayRate)^dt; cpfa7: w exp(-lambda dt), dt in ticks. The
-    list keeps its insertion order.
+    iant13: w (1 - decayRate)^dt; cpfa7: w exp(-lambda dt), dt in ticks (the
+    rates already converted to the world's tick). The list keeps its
+    insertion order; a dropped waypoint's removal tick goes to the log.
     """
     keep = 0
     last_dt = -1  # entries read together share dt: compute each factor once
@@ -213,6 +255,7 @@ def decay_pheromones(s, params, ph, phw, counters, tick):
                         factor = math.exp(-params[C7_DECAY] * dt)
                 w = w * factor
             if w < s.ph_threshold:
+                plog[ph[k, P_ID], L_REMOVED] = tick
                 continue
         if keep != k:
             for c in range(ph.shape[1]):
@@ -224,9 +267,9 @@ def decay_pheromones(s, params, ph, phw, counters, tick):
 
 
 @nb.njit(cache=True)
-def select_pheromone(s, params, ph, phw, counters, tick, wrng):
+def select_pheromone(s, params, ph, phw, plog, counters, tick, wrng):
     """Decay the list, then draw one waypoint by roulette; -1 if none is left."""
-    decay_pheromones(s, params, ph, phw, counters, tick)
+    decay_pheromones(s, params, ph, phw, plog, counters, tick)
     n = counters[C_PHEROMONES]
     if n == 0:
         return -1
@@ -252,24 +295,93 @@ def set_heading(rf, r, h):
 
 
 @nb.njit(cache=True)
-def turn_cpfa(s, params, rs, rf, rrng, r):
-    """cpfa7 turn: new heading, post-incremented counter, one idle tick per 45 degrees."""
-    d = turn_angle(s.controller, params, rrng, r, rs[r, R_INFORMED], rs[r, R_TSEARCH])
-    rs[r, R_TSEARCH] += 1
-    set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
-    rs[r, R_DELAY] += np.int64(math.floor(abs(d) / TURN_DELAY_STEP)) + 1
+def turn_cost(s, a):
+    """Time (FP_ONE units) of a turn of |dtheta| = a: floor(a / chunk) + 1 passes of
+    ``pass_cost`` each, plus ``rad_cost`` per radian of rotation."""
+    c = np.int64(0)
+    if s.pass_cost > 0:
+        c += (np.int64(math.floor(a / s.turn_chunk)) + 1) * s.pass_cost
+    if s.rad_cost > 0.0:
+        c += np.int64(math.floor(a * s.rad_cost + 0.5))
+    return c
+
+
+@nb.njit(cache=True)
+def fence_turn(s, rs, rf, r, d):
+    """The turn d from the current heading, bent back toward the nest outside a
+    circular fence: the goal heading moves by the fraction 1 - exp(-gain (r - R))
+    of its angle to the nest direction (the Feb 2013 robots, facts 1.9). Returns
+    d unchanged inside the fence or in a square arena, else the bent turn taken
+    the short way."""
+    if not s.circle:
+        return d
+    dx = float(s.nest_x - rs[r, R_X])
+    dy = float(s.nest_y - rs[r, R_Y])
+    excess = math.sqrt(dx * dx + dy * dy) - s.fence_r
+    if excess <= 0.0:
+        return d
+    goal = rf[r, F_HEADING] + d
+    goal += (1.0 - math.exp(-s.fence_gain * excess)) * signed_angle(math.atan2(dy, dx) - goal)
+    return signed_angle(goal - rf[r, F_HEADING])
+
+
+@nb.njit(cache=True)
+def turn(s, rs, rf, r, grid, d, tick, wrng):
+    """Turn robot r by d (rad) and return the time it takes; with
+    ``look_turning``, look after each pass and return -(time + 1) on a find
+    (the heading then stops where the find was made).
+
+    The robot turns the short way, |d| wrapped to at most pi: floor(|d| / chunk)
+    + 1 passes of ``pass_cost``, plus ``rad_cost`` per radian.
+    """
+    if not s.timed_turns:
+        set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
+        return np.int64(0)
+    # the short way; a turn already within [-pi, pi] keeps its sign (a clipped
+    # cpfa7 turn of exactly -pi or pi turns the way it was drawn)
+    e = d if -math.pi <= d <= math.pi else signed_angle(d)
+    a = abs(e)
+    if s.look_turning:
+        h0 = rf[r, F_HEADING]
+        sign = 1.0 if e >= 0.0 else -1.0
+        passes = np.int64(math.floor(a / s.turn_chunk)) + 1
+        for i in range(1, passes + 1):
+            done = min(i * s.turn_chunk, a)
+            set_heading(rf, r, wrap_angle(h0 + sign * done))
+            if look(s, rs, rf, r, grid, tick, wrng):
+                return -(i * s.pass_cost + np.int64(math.floor(done * s.rad_cost + 0.5)) + 1)
+    else:
+        set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
+    return turn_cost(s, a)
+
+
+@nb.njit(cache=True)
+def localise(s, rs, r, wrng):
+    """Re-localise with probability 1 - exp(-rate k), k the steps since the last
+    time (one world draw when k > 0); returns the time it takes (or 0)."""
+    if s.localise_rate <= 0.0:
+        return np.int64(0)
+    k = rs[r, R_SINCE_LOC]
+    if k <= 0:
+        return np.int64(0)
+    if uniform(wrng, 0) < 1.0 - math.exp(-s.localise_rate * k):
+        rs[r, R_SINCE_LOC] = 0
+        return np.int64(s.localise_cost)
+    return np.int64(0)
 
 
 @nb.njit(cache=True)
 def begin_search(s, params, rs, rf, rrng, r, informed, wrng):
-    """Start a correlated random walk at the robot's cell.
+    """Start a correlated random walk at the robot's cell; returns the time of the
+    turn it starts with (cpfa7) or 0 (iant13).
 
     The heading starts pointing away from the nest (a random one at the
-    nest). cpfa7 turns at once and pauses for the turn.
+    nest). cpfa7 turns at once (iAnt-Sim HEAD).
     """
     rs[r, R_STATE] = SEARCHING
     rs[r, R_INFORMED] = informed
     rs[r, R_MOVES] = 0
+    rs[r, R_SINCE_LOC] = 0
     dx = rs[r, R_X] - s.nest_x
     dy = rs[r, R_Y] - s.nest_y
     if dx == 0 and dy == 0:
@@ -277,7 +389,12 @@ def begin_search(s, params, rs, rf, rrng, r, informed, wrng):
     else:
         set_heading(rf, r, wrap_angle(math.atan2(float(dy), float(dx))))
     if s.controller != CTRL_IANT13:
-        turn_cpfa(s, params, rs, rf, rrng, r)
+        d = turn_angle(s.controller, params, rrng, r, rs[r, R_INFORMED], rs[r, R_TSEARCH])
+        rs[r, R_TSEARCH] += 1
+        d = fence_turn(s, rs, rf, r, d)
+        set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
+        return turn_cost(s, abs(signed_angle(d)))
+    return np.int64(0)
 
 
 @nb.njit(cache=True)
@@ -296,22 +413,11 @@ def search_move(s, rs, rf, r, wrng):
 
 
 @nb.njit(cache=True)
-def look_ahead(s, rs, rf, r, grid, wrng):
-    """Look at the next cell along the heading; pick up a tag seen there.
-
-    On a find: take the tag off the grid, count the tags left in the 3 x 3
-    block around it (each seen with p_neighbour), remember the find's
-    perturbed position and head home. Returns True on a find.
-    """
-    lx = iround(rs[r, R_X] + rf[r, F_COS])
-    ly = iround(rs[r, R_Y] + rf[r, F_SIN])
-    if lx < 0 or ly < 0 or lx >= s.width or ly >= s.height:
-        return False
+def pick_up(s, rs, r, grid, lx, ly, tick, wrng):
+    """Take the tag at (lx, ly): count the tags left in the 3 x 3 block around it
+    (each seen with p_neighbour), remember the find's perturbed position and head
+    home (through the neighbour scan's pause, if it has one)."""
     t = grid[ly, lx]
-    if t < 0:
-        return False
-    if uniform(wrng, 0) >= s.p_tag:
-        return False
     grid[ly, lx] = -1
     n = 0
     for dy in range(-1, 2):
@@ -324,46 +430,108 @@ def look_ahead(s, rs, rf, r, grid, wrng):
                         n += 1
     rs[r, R_CARRY] = t
     rs[r, R_NEIGH] = n
+    rs[r, R_PICKED] = tick
     fx, fy = perturb(s, lx, ly, s.loc_ax, s.loc_bx, s.loc_ay, s.loc_by, wrng)
     rs[r, R_FX] = fx
     rs[r, R_FY] = fy
-    rs[r, R_STATE] = RETURNING
+    rs[r, R_STATE] = SCANNING if s.scan_cost > 0 else RETURNING
     rs[r, R_TX] = s.nest_x
     rs[r, R_TY] = s.nest_y
-    rs[r, R_DELAY] += s.scan_ticks
+
+
+@nb.njit(cache=True, inline="always")
+def look(s, rs, rf, r, grid, tick, wrng):
+    """Look for a tag and pick up one that is seen (p_tag); True on a find.
+
+    ``pickup_r2 == 0``: the next cell along the heading (iAnt-Sim);
+    otherwise every cell whose centre lies within the pickup radius of the
+    robot's, row by row, the first tag seen is taken.
+    """
+    x = rs[r, R_X]
+    y = rs[r, R_Y]
+    if s.pickup_r2 > 0.0:
+        k = s.pickup_reach
+        for dy in range(-k, k + 1):
+            cy = y + dy
+            if cy < 0 or cy >= s.height:
+                continue
+            for dx in range(-k, k + 1):
+                cx = x + dx
+                if cx < 0 or cx >= s.width or dx * dx + dy * dy > s.pickup_r2:
+                    continue
+                if grid[cy, cx] >= 0 and uniform(wrng, 0) < s.p_tag:
+                    pick_up(s, rs, r, grid, cx, cy, tick, wrng)
+                    return True
+        return False
+    lx = iround(x + rf[r, F_COS])
+    ly = iround(y + rf[r, F_SIN])
+    if lx < 0 or ly < 0 or lx >= s.width or ly >= s.height:
+        return False
+    if grid[ly, lx] < 0:
+        return False
+    if uniform(wrng, 0) >= s.p_tag:
+        return False
+    pick_up(s, rs, r, grid, lx, ly, tick, wrng)
     return True
 
 
 @nb.njit(cache=True)
-def search_step(s, params, rs, rf, rrng, r, grid, wrng):
-    """One step of the correlated random walk, in the rule set's cadence.
+def search_step(s, params, rs, rf, rrng, r, grid, tick, wrng):
+    """One step of the correlated random walk; returns the time it took.
 
-    iant13: give up?, turn every ``turn_every`` steps (t pre-incremented on
-    informed walks), move, look, then idle ``search_delay - 1`` ticks unless
-    a tag was found (then the neighbour scan's pause follows instead).
-    cpfa7: give up?, move, turn (pausing for it), look.
+    iant13 (S13b's order, as the Feb 2013 robots): give up? (one tick and a
+    re-localisation); every ``turn_every`` steps a new heading (t
+    pre-incremented on informed walks), re-localise?, bend the heading back
+    inside a fence, turn; move; look. A
+    step that finds a tag ends at the find: its turn, one tick and the
+    neighbour scan. cpfa7 (iAnt-Sim HEAD's order): give up? (likewise); move,
+    turn, look; a find's neighbour scan replaces the turn's pause, as HEAD's
+    delay of 9.
     """
     ctrl = s.controller
     if search_giveup(ctrl, params, rrng, r):
         rs[r, R_STATE] = RETURNING
         rs[r, R_TX] = s.nest_x
         rs[r, R_TY] = s.nest_y
-        return
+        return np.int64(FP_ONE) + s.localise_cost  # a search ends with a re-localisation
     if ctrl == CTRL_IANT13:
+        tc = np.int64(0)
         if rs[r, R_MOVES] % s.turn_every == 0:
             inf = rs[r, R_INFORMED]
             if inf != INFORMED_NONE:
                 rs[r, R_TSEARCH] += 1
             d = turn_angle(ctrl, params, rrng, r, inf, rs[r, R_TSEARCH])
-            set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
+            loc = localise(s, rs, r, wrng) if s.localise_rate > 0.0 else 0
+            if s.circle:
+                d = fence_turn(s, rs, rf, r, d)
+            if s.timed_turns:
+                tc = turn(s, rs, rf, r, grid, d, tick, wrng)
+                if tc < 0:
+                    return -tc - 1 + loc + FP_ONE + s.scan_cost
+            else:
+                set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
+            tc += loc
+        elif s.localise_rate > 0.0:
+            tc = localise(s, rs, r, wrng)
         rs[r, R_MOVES] += 1
         search_move(s, rs, rf, r, wrng)
-        if not look_ahead(s, rs, rf, r, grid, wrng):
-            rs[r, R_DELAY] = s.search_delay - 1
-    else:
-        search_move(s, rs, rf, r, wrng)
-        turn_cpfa(s, params, rs, rf, rrng, r)
-        look_ahead(s, rs, rf, r, grid, wrng)
+        if look(s, rs, rf, r, grid, tick, wrng):
+            return tc + FP_ONE + s.scan_cost
+        if s.localise_rate > 0.0:
+            rs[r, R_SINCE_LOC] += 1
+        return s.step_cost + tc
+    search_move(s, rs, rf, r, wrng)
+    d = turn_angle(ctrl, params, rrng, r, rs[r, R_INFORMED], rs[r, R_TSEARCH])
+    rs[r, R_TSEARCH] += 1
+    loc = localise(s, rs, r, wrng) if s.localise_rate > 0.0 else 0
+    if s.circle:
+        d = fence_turn(s, rs, rf, r, d)
+    tc = turn(s, rs, rf, r, grid, d, tick, wrng)
+    # looking while turning, the last pass has looked along the new heading
+    if tc < 0 or (not s.look_turning and look(s, rs, rf, r, grid, tick, wrng)):
+        return s.step_cost + loc + s.scan_cost
+    rs[r, R_SINCE_LOC] += 1
+    return s.step_cost + tc + loc
 
 
 @nb.njit(cache=True)
@@ -377,12 +545,14 @@ def go_to(s, rs, r, x, y, informed, wrng):
 
 @nb.njit(cache=True)
 def at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng):
-    """Deliver, talk to the server and choose the next trip (facts 1.4 / 2.3).
+    """Deliver, talk to the server and choose the next trip (facts 1.4 / 2.3);
+    returns the nest visit's pause.
 
-    iant13, with a tag: lay?, draw a pheromone, follow it? else site
-    fidelity? else a random edge; without a tag: follow any pheromone.
-    cpfa7: lay?, fidelity flag, draw a pheromone; fidelity if a tag was
-    found and the flag is up, else the pheromone if the flag is down.
+    iant13 (S13b and the Feb 2013 robots), with a tag: lay?, draw a
+    pheromone, follow it? else site fidelity? else a random edge; without a
+    tag: follow any pheromone. cpfa7 (HEAD): lay?, fidelity flag, draw a
+    pheromone; fidelity if a tag was found and the flag is up, else the
+    pheromone if the flag is down.
     """
     ctrl = s.controller
     has_tag = rs[r, R_CARRY] >= 0
@@ -392,6 +562,7 @@ def at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng):
         deliv[k, D_TICK] = tick
         deliv[k, D_ROBOT] = r
         deliv[k, D_TAG] = rs[r, R_CARRY]
+        deliv[k, D_PICKED] = rs[r, R_PICKED]
         counters[C_DELIVERIES] = k + 1
     fidelity = False
     follow = False
@@ -400,20 +571,20 @@ def at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng):
             if lay_pheromone(ctrl, params, rrng, r, n):
                 add_pheromone(ph, phw, plog, counters, rs[r, R_FX], rs[r, R_FY], 1.0, 1, tick,
                               SOURCE_ROBOT)
-            p = select_pheromone(s, params, ph, phw, counters, tick, wrng)
+            p = select_pheromone(s, params, ph, phw, plog, counters, tick, wrng)
             if p >= 0 and follow_pheromone(ctrl, params, rrng, r, n):
                 follow = True
             elif site_fidelity(ctrl, params, rrng, r, n):
                 fidelity = True
         else:
-            p = select_pheromone(s, params, ph, phw, counters, tick, wrng)
+            p = select_pheromone(s, params, ph, phw, plog, counters, tick, wrng)
             follow = p >= 0
     else:
         if has_tag and lay_pheromone(ctrl, params, rrng, r, n):
             add_pheromone(ph, phw, plog, counters, rs[r, R_FX], rs[r, R_FY], 1.0, 1, tick,
                           SOURCE_ROBOT)
         flag = site_fidelity(ctrl, params, rrng, r, n)
-        p = select_pheromone(s, params, ph, phw, counters, tick, wrng)
+        p = select_pheromone(s, params, ph, phw, plog, counters, tick, wrng)
         if has_tag and flag:
             fidelity = True
         elif p >= 0 and not flag:
@@ -429,9 +600,11 @@ def at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng):
         rs[r, R_INFORMED] = INFORMED_NONE
     rs[r, R_CARRY] = -1
     rs[r, R_NEIGH] = -1
+    rs[r, R_PICKED] = -1
     rs[r, R_TSEARCH] = 0
-    rs[r, R_STATE] = DEPARTING
-    rs[r, R_DELAY] += s.nest_ticks
+    rs[r, R_CHECK] = 0
+    rs[r, R_STATE] = AT_NEST if s.nest_cost > 0 else DEPARTING
+    return s.nest_cost
 
 
 # --------------------------------------------------------------- drone ---
@@ -520,32 +693,74 @@ def run_foraging(s, params, rs, rf, rrng, grid, ph, phw, plog, counters, deliv,
     for tick in range(s.ticks):
         if s.drone_on:
             move_drone(s, path, seg_len, dstate)
-            if counters[C_REPORTS_LEFT] > 0:  # every roundel reported: nothing left to see
+            # every roundel reported: nothing left to see
+            if counters[C_REPORTS_LEFT] > 0 and tick % s.drone_look_every == 0:
                 drone_look(s, dstate, roundels, reports, bstart, bitems, scratch,
                            ph, phw, plog, counters, tick, wrng)
         for r in range(nrob):
-            if rs[r, R_DELAY] > 0:
-                rs[r, R_DELAY] -= 1
+            used = rs[r, R_DELAY]
+            if used >= FP_ONE:
+                rs[r, R_DELAY] = used - FP_ONE
                 continue
-            st = rs[r, R_STATE]
-            if st == DEPARTING:
-                if travel_giveup(ctrl, params, rrng, r, rs[r, R_INFORMED]):
-                    begin_search(s, params, rs, rf, rrng, r, INFORMED_NONE, wrng)
-                    continue
-                goal_step(s, rs, r, wrng, gains)
-                if rs[r, R_X] == rs[r, R_TX] and rs[r, R_Y] == rs[r, R_TY]:
-                    begin_search(s, params, rs, rf, rrng, r, rs[r, R_INFORMED], wrng)
-            elif st == SEARCHING:
-                search_step(s, params, rs, rf, rrng, r, grid, wrng)
-            else:
-                goal_step(s, rs, r, wrng, gains)
-                if rs[r, R_X] == s.nest_x and rs[r, R_Y] == s.nest_y:
-                    at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick, wrng)
+            while used < FP_ONE:
+                st = rs[r, R_STATE]
+                if st == AT_NEST:
+                    st = DEPARTING
+                    rs[r, R_STATE] = DEPARTING
+                elif st == SCANNING:
+                    st = RETURNING
+                    rs[r, R_STATE] = RETURNING
+                if st == DEPARTING:
+                    if ctrl != CTRL_IANT13 and rs[r, R_X] == rs[r, R_TX] and rs[r, R_Y] == rs[r, R_TY]:
+                        # cpfa7 starts its search on the action after it arrives (HEAD)
+                        used += FP_ONE + begin_search(s, params, rs, rf, rrng, r,
+                                                      rs[r, R_INFORMED], wrng)
+                        continue
+                    # the give-up checks its travel time brings due: one per check_cost
+                    if s.check_cost == s.cell_cost:  # one check per cell (iAnt-Sim)
+                        gave_up = travel_giveup(ctrl, params, rrng, r, rs[r, R_INFORMED])
+                    else:
+                        acc = rs[r, R_CHECK] + s.cell_cost
+                        gave_up = False
+                        while acc >= s.check_cost:
+                            acc -= s.check_cost
+                            if travel_giveup(ctrl, params, rrng, r, rs[r, R_INFORMED]):
+                                gave_up = True
+                                break
+                        rs[r, R_CHECK] = acc
+                    if gave_up:  # search where it stands: one tick (and cpfa7's first turn)
+                        used += FP_ONE + begin_search(s, params, rs, rf, rrng, r, INFORMED_NONE,
+                                                      wrng)
+                        continue
+                    goal_step(s, rs, r, wrng, gains)
+                    used += s.cell_cost
+                    if ctrl == CTRL_IANT13 and rs[r, R_X] == rs[r, R_TX] and rs[r, R_Y] == rs[r, R_TY]:
+                        # iant13 starts its search in the tick it arrives (S13b)
+                        begin_search(s, params, rs, rf, rrng, r, rs[r, R_INFORMED], wrng)
+                elif st == SEARCHING:
+                    used += search_step(s, params, rs, rf, rrng, r, grid, tick, wrng)
+                else:
+                    # one cell home (none if already home); at home, the nest visit
+                    dx = rs[r, R_X] - s.nest_x
+                    dy = rs[r, R_Y] - s.nest_y
+                    if dx * dx + dy * dy > s.nest_r2:
+                        goal_step(s, rs, r, wrng, gains)
+                        used += s.cell_cost
+                        dx = rs[r, R_X] - s.nest_x
+                        dy = rs[r, R_Y] - s.nest_y
+                        if dx * dx + dy * dy > s.nest_r2:
+                            continue
+                    else:
+                        used += FP_ONE
+                    used += at_nest(s, params, rs, rrng, r, ph, phw, plog, counters, deliv, tick,
+                                    wrng)
+            rs[r, R_DELAY] = used - FP_ONE
         if s.record_trace:
             for r in range(nrob):
                 trace[tick, r, T_X] = rs[r, R_X]
                 trace[tick, r, T_Y] = rs[r, R_Y]
                 trace[tick, r, T_STATE] = rs[r, R_STATE]
+                trace[tick, r, T_CARRY] = rs[r, R_CARRY]
             trace_drone[tick, 0] = dstate[DR_X]
             trace_drone[tick, 1] = dstate[DR_Y]
     return counters[C_DELIVERIES]

@@ -7,6 +7,9 @@ rejected when closer than ``min_sep`` to an earlier centre or than
 draw rho ~ U[0, R), phi ~ U[0, 2 pi), take the rounded cell (clipped to the
 arena) if it is free, otherwise grow R by one cell and draw again. Piles of
 size 1 are single tags on a uniform free cell. No tag is put on the nest.
+Inside a circular fence of radius ``fence_r`` cells (> 0), every tag lies
+within the fence (a cell outside counts as taken) and pile centres lie at
+least the pile radius inside it.
 """
 
 import math
@@ -30,15 +33,22 @@ def iround(v):
     return np.int64(math.floor(v + 0.5))
 
 
+@nb.njit(cache=True, inline="always")
+def inside(x, y, nest_x, nest_y, fence_r):
+    """Cell (x, y) lies inside the fence (always, without one)."""
+    return fence_r <= 0.0 or (x - nest_x) ** 2 + (y - nest_y) ** 2 <= fence_r * fence_r
+
+
 @nb.njit(cache=True)
-def place_tags(sizes, width, height, nest_x, nest_y, radius, min_sep, nest_clear,
+def place_tags(sizes, width, height, nest_x, nest_y, radius, min_sep, nest_clear, fence_r,
                st, tag_x, tag_y, tag_cluster, grid, centre_x, centre_y, max_tries):
     """Place piles of ``sizes`` (descending, singles last) on ``grid``.
 
     Fills tag_x/tag_y/tag_cluster (tag index order) and centre_x/centre_y
     (pile order; a single's centre is its cell) and marks grid[y, x] with the
     tag index. ``radius`` (cells, int) is the starting pile radius,
-    ``min_sep``/``nest_clear`` are in cells. Returns a status code.
+    ``min_sep``/``nest_clear``/``fence_r`` are in cells (``fence_r <= 0``: no
+    fence). Returns a status code.
     """
     n = 0
     lo = radius
@@ -51,7 +61,8 @@ def place_tags(sizes, width, height, nest_x, nest_y, radius, min_sep, nest_clear
             while True:
                 x = randint(st, 0, width)
                 y = randint(st, 0, height)
-                if grid[y, x] < 0 and not (x == nest_x and y == nest_y):
+                if grid[y, x] < 0 and not (x == nest_x and y == nest_y) and inside(
+                        x, y, nest_x, nest_y, fence_r):
                     break
                 tries += 1
                 if tries > max_tries:
@@ -70,7 +81,8 @@ def place_tags(sizes, width, height, nest_x, nest_y, radius, min_sep, nest_clear
         while True:
             cx = lo + randint(st, 0, hix - lo + 1)
             cy = lo + randint(st, 0, hiy - lo + 1)
-            ok = math.sqrt((cx - nest_x) ** 2 + (cy - nest_y) ** 2) >= nest_clear
+            dn = math.sqrt((cx - nest_x) ** 2 + (cy - nest_y) ** 2)
+            ok = dn >= nest_clear and (fence_r <= 0.0 or dn <= fence_r - radius)
             if ok:
                 for q in range(p):
                     if sizes[q] > 1:
@@ -96,7 +108,8 @@ def place_tags(sizes, width, height, nest_x, nest_y, radius, min_sep, nest_clear
             y = iround(cy + rho * math.sin(phi))
             x = min(max(x, 0), width - 1)
             y = min(max(y, 0), height - 1)
-            if grid[y, x] < 0 and not (x == nest_x and y == nest_y):
+            if grid[y, x] < 0 and not (x == nest_x and y == nest_y) and inside(
+                    x, y, nest_x, nest_y, fence_r):
                 grid[y, x] = n
                 tag_x[n] = x
                 tag_y[n] = y

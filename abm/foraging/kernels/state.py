@@ -6,33 +6,48 @@ numba reference-counts every array passed to a call, so hot functions take
 few arrays (see bench/README.md).
 
 Coordinates are in cells: cell (i, j) has its centre at (i, j); the arena
-spans [-0.5, W - 0.5] x [-0.5, H - 0.5]. Time is in ticks. Everything is
-allocated once by :mod:`abm.foraging.world` and changed in place by the kernels.
+spans [-0.5, W - 0.5] x [-0.5, H - 0.5]. Time is in ticks, and the time an
+action takes is counted in fixed-point ticks of ``FP_ONE`` units, so that a
+robot's clock (its search step, turn, travel of one cell, pauses) keeps the
+physical robot's durations whatever the tick: each tick a robot acts until
+its actions have used the tick, and carries what they used beyond it into
+the next ticks (``R_DELAY``). Everything is allocated once by
+:mod:`abm.foraging.world` and changed in place by the kernels.
 """
 
 from typing import NamedTuple
 
-# Robot states (the nest logic runs on arrival and sends the robot out again).
+#: One tick in the kernel's fixed-point time unit.
+FP_ONE = 1 << 20
+
+# Robot states. SCANNING (the pause counting a find's neighbours) ends in
+# RETURNING, AT_NEST (the pause at the nest) in DEPARTING; a pause of 0 s
+# skips its state.
 DEPARTING = 0
 SEARCHING = 1
 RETURNING = 2
-STATE_NAMES = ("departing", "searching", "returning")
+SCANNING = 3
+AT_NEST = 4
+STATE_NAMES = ("departing", "searching", "returning", "scanning", "at_nest")
 
 # Columns of the robot state, int64[R, N_ROBOT_COLS].
 R_X = 0  # cell
 R_Y = 1
 R_TX = 2  # target cell
 R_TY = 3
-R_STATE = 4  # DEPARTING / SEARCHING / RETURNING
+R_STATE = 4  # DEPARTING / SEARCHING / RETURNING / SCANNING / AT_NEST
 R_INFORMED = 5  # 0 none, 1 pheromone, 2 memory
 R_TSEARCH = 6  # search-step counter of the turning rule
 R_MOVES = 7  # iant13: search steps since the walk began
-R_DELAY = 8  # idle ticks left
+R_DELAY = 8  # time already used beyond the current tick (FP_ONE units)
 R_CARRY = 9  # tag index carried, or -1
 R_NEIGH = 10  # tags counted around the find, or -1
 R_FX = 11  # remembered (perturbed) site of the find
 R_FY = 12
-N_ROBOT_COLS = 13
+R_CHECK = 13  # travel time since the last give-up check (FP_ONE units)
+R_SINCE_LOC = 14  # search steps since the last re-localisation
+R_PICKED = 15  # tick the carried tag was picked up, or -1
+N_ROBOT_COLS = 16
 
 # Columns of the robot float state, float64[R, N_ROBOT_FCOLS]: the heading
 # and its cosine and sine, computed once whenever the heading changes.
@@ -46,14 +61,16 @@ P_X = 0
 P_Y = 1
 P_UPDATED = 2  # tick of the last decay
 P_DECAYS = 3  # 0 for drone waypoints
-N_PH_COLS = 4
+P_ID = 4  # row of its lay event in the log
+N_PH_COLS = 5
 
 # Columns of the lay log, int64[cap, N_LOG_COLS].
 L_TICK = 0
 L_X = 1
 L_Y = 2
 L_SOURCE = 3  # SOURCE_ROBOT or SOURCE_DRONE
-N_LOG_COLS = 4
+L_REMOVED = 4  # tick the server dropped it (decayed below the threshold), or -1
+N_LOG_COLS = 5
 SOURCE_ROBOT = 0
 SOURCE_DRONE = 1
 
@@ -61,7 +78,8 @@ SOURCE_DRONE = 1
 D_TICK = 0
 D_ROBOT = 1
 D_TAG = 2
-N_DELIVERY_COLS = 3
+D_PICKED = 3  # tick the tag was picked up
+N_DELIVERY_COLS = 4
 
 # Counters, int64[N_COUNTERS].
 C_PHEROMONES = 0  # live pheromones
@@ -81,11 +99,12 @@ N_DRONE_COLS = 4
 T_X = 0
 T_Y = 1
 T_STATE = 2
-N_TRACE_COLS = 3
+T_CARRY = 3  # tag index carried, or -1
+N_TRACE_COLS = 4
 
 
 class Settings(NamedTuple):
-    """Scalar settings of a run, already in cells and ticks."""
+    """Scalar settings of a run, already in cells, ticks and FP_ONE time units."""
 
     width: int  # cells
     height: int  # cells
@@ -93,10 +112,25 @@ class Settings(NamedTuple):
     nest_y: int
     ticks: int
     controller: int  # RuleSet.id
-    search_delay: int  # iant13: ticks per search step
     turn_every: int  # iant13: search steps per turn
-    scan_ticks: int  # pause after a find, scanning for neighbours
-    nest_ticks: int  # pause at the nest after each trip
+    cell_cost: int  # time to travel one cell
+    check_cost: int  # travel time between two give-up checks
+    step_cost: int  # one search step, turning excluded
+    pass_cost: int  # one turning pass
+    turn_chunk: float  # rad turned by one pass at most
+    rad_cost: float  # rotation time per radian (FP_ONE units)
+    look_turning: bool  # look after every turning pass
+    timed_turns: bool  # turning takes time or looks (pass_cost, rad_cost or look_turning)
+    scan_cost: int  # pause after a find, scanning for its neighbours
+    nest_cost: int  # pause at the nest after each trip
+    localise_rate: float  # per step: P(re-localise after k steps) = 1 - exp(-rate k)
+    localise_cost: int
+    pickup_r2: float  # cells^2; 0: the robot sees the next cell along its heading
+    pickup_reach: int  # cells to scan each way when pickup_r2 > 0
+    nest_r2: float  # cells^2: home within this of the nest centre
+    circle: bool  # a circular fence inscribed in the arena
+    fence_r: float  # its radius, cells
+    fence_gain: float  # steering back: 1 - exp(-fence_gain (r - fence_r)), per cell
     p_tag: float  # chance of detecting a tag looked at
     p_neighbour: float  # chance of counting a neighbouring tag
     loc_ax: float  # localisation error SD = max(a d + b, 0), cells, per axis
@@ -110,6 +144,7 @@ class Settings(NamedTuple):
     ph_threshold: float  # pheromone removal weight
     drone_on: bool
     drone_speed: float  # cells per tick
+    drone_look_every: int  # ticks between two looks of the camera
     view_radius: float  # cells
     phi: float  # cells
     drone_sigma: float  # cells, SD of the reported position per axis
