@@ -20,7 +20,9 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE.parquet|FILE.csv",
                    help="write one row per replicate (Parquet or CSV, by the name)")
     p.add_argument("--trace", metavar="FILE.parquet|FILE.csv",
-                   help="write every robot's and the drone's position and state per tick")
+                   help="write every robot's and the drone's position and state per tick, and "
+                        "beside it FILE.tags.* (the tag layout and each tag's fate) and "
+                        "FILE.waypoints.* (every pheromone waypoint)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when it is a terminal)")
@@ -57,7 +59,12 @@ def run(args) -> int:
         if args.out:
             print(f"runs:  {args.out} ({len(result.runs)} rows)")
         if args.trace:
-            print(f"trace: {args.trace} ({len(result.trace)} rows)")
+            from abm.foraging.simulate import trace_paths
+
+            paths = trace_paths(args.trace)
+            print(f"trace: {args.trace} ({len(result.trace)} rows: agents per tick), "
+                  f"{paths['tags']} ({len(result.trace_tags)} tags), {paths['waypoints']} "
+                  f"({len(result.trace_waypoints)} waypoints)")
     return 0
 
 

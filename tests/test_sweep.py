@@ -1,0 +1,310 @@
+"""Sweeps: the grid, common random numbers, resuming, the tidy tables, paired
+comparisons, any world through its run_replicate hook, and the drone study file."""
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from abm.errors import ConfigError
+from analysis.sweep import load_sweep, paired_statistics, plan, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+DRONE = ROOT / "data" / "sweeps" / "drone.toml"
+
+
+def sweep_file(tmp_path, body: str, name="s.toml") -> Path:
+    f = tmp_path / name
+    f.write_text(textwrap.dedent(body))
+    return f
+
+
+SMALL = """
+    [sweep]
+    name = "small"
+    base = "testbed"
+    replicates = 3
+    seed = 7
+    metrics = ["tags_per_hour", "first_delivery_s"]
+    paired = "drone.enabled"
+    ratio_threshold = 2.0
+
+    [set]
+    duration_s = 300.0
+
+    [grid]
+    "drone.enabled" = [false, true]
+    "tags.clusters" = [[32], [8, 8, 8, 8]]
+
+    [[zip]]
+    "robots.count" = [1, 3]
+    "drone.lane_spacing_m" = [0.5, 1.0]
+"""
+
+
+# ------------------------------------------------------------------ spec --
+def test_a_grid_is_the_product_of_its_axes_and_a_zip_is_one_axis(tmp_path):
+    sw = load_sweep(sweep_file(tmp_path, SMALL))
+    pts = [p for _, p in sw.points()]
+    assert len(pts) == 2 * 2 * 2
+    assert {(p["robots.count"], p["drone.lane_spacing_m"]) for p in pts} == {(1, 0.5), (3, 1.0)}
+    assert sw.swept_keys == ("drone.enabled", "tags.clusters", "robots.count",
+                             "drone.lane_spacing_m")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (('"drone.lane_spacing_m" = [0.5, 1.0]', '"drone.lane_spacing_m" = [0.5]'),
+     r"zip\[0\]: zipped keys need non-empty lists of one length; got robots.count \(2\), "
+     r"drone.lane_spacing_m \(1\)"),
+    (('"drone.enabled" = [false, true]', '"drone.enabled" = [true]'),
+     "paired = 'drone.enabled': block 'grid' must sweep both False and True"),
+    (('replicates = 3', 'replicates = 0'), r"replicates = 0 is not allowed; expected an integer >= 1"),
+    (('[set]', '[sett]'), r"unknown table\(s\) sett"),
+    (('"robots.count" = [1, 3]', '"robots.count" = [1, 0]'),
+     r"point 1 .*robots.count = 0 is not allowed; expected an integer in \[1, 100000\]"),
+    (('"tags.clusters" = [[32], [8, 8, 8, 8]]', '"tags.clustrs" = [[32]]'),
+     "unknown config key 'tags.clustrs'"),
+])
+def test_bad_sweep_files_are_one_line_errors_naming_the_field(tmp_path, edit, message):
+    f = sweep_file(tmp_path, SMALL.replace(*edit))
+    with pytest.raises(ConfigError, match=message) as exc:
+        plan(load_sweep(f))
+    assert "\n" not in str(exc.value)
+
+
+def test_quick_replaces_the_grid_and_replicates(tmp_path):
+    f = sweep_file(tmp_path, SMALL + """
+    [quick]
+    replicates = 2
+    [quick.grid]
+    "drone.enabled" = [false, true]
+    """)
+    q = load_sweep(f, quick=True)
+    # what [quick] gives replaces the file's (the grid); the rest stays (the zip)
+    assert q.replicates == 2 and len(q.points()) == 2 * 2 and q.quick
+    assert q.swept_keys == ("drone.enabled", "robots.count", "drone.lane_spacing_m")
+    with pytest.raises(ConfigError, match=r"--quick needs a \[quick\] table"):
+        load_sweep(sweep_file(tmp_path, SMALL, "n.toml"), quick=True)
+
+
+# ------------------------------------------------------------- running ----
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    f = sweep_file(d, SMALL)
+    res = run_sweep(load_sweep(f), d / "out", jobs=1, progress=False)
+    return f, d / "out", res
+
+
+def test_runs_carry_every_swept_field_beside_seed_and_hash(small):
+    _, out, res = small
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert len(runs) == 8 * 3
+    for key in ("drone.enabled", "tags.clusters", "robots.count", "drone.lane_spacing_m"):
+        assert key in runs.columns
+    assert set(runs.seed) == {7} and set(runs.replicate) == {0, 1, 2}
+    # the columns are the configs' values: the world's own row agrees
+    assert (runs["robots.count"] == runs["robots"]).all()
+    assert (runs["drone.enabled"] == runs["drone"]).all()
+    assert (runs["tags.clusters"] == runs["clusters"]).all()
+    assert runs.groupby("point").config_hash.nunique().eq(1).all()
+
+
+def test_replicate_i_meets_the_same_world_at_every_point(small, tmp_path):
+    """Common random numbers: two points that differ only in a field that changes
+    nothing (the drone's recorded altitude, with the drone off) give identical runs."""
+    f = sweep_file(tmp_path, """
+        [sweep]
+        base = "testbed"
+        replicates = 3
+        [set]
+        duration_s = 300.0
+        "drone.enabled" = false
+        [grid]
+        "drone.altitude_m" = [1.5, 3.0]
+    """)
+    runs = run_sweep(load_sweep(f), tmp_path / "o", progress=False).runs
+    a, b = (g.reset_index(drop=True) for _, g in runs.groupby("drone.altitude_m"))
+    assert a.config_hash.iloc[0] != b.config_hash.iloc[0]
+    cols = ["tags_collected", "first_delivery_s", "robot_pheromones"]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+    assert [list(x) for x in a.delivery_times_s] == [list(x) for x in b.delivery_times_s]
+
+
+def test_the_summary_is_each_points_mean_se_and_n(small):
+    _, out, res = small
+    summary = pd.read_parquet(out / "summary.parquet")
+    runs = pd.read_parquet(out / "runs.parquet")
+    for _, row in summary.iterrows():
+        v = runs.loc[runs.point == row.point, "tags_per_hour"].to_numpy()
+        assert row.n == 3
+        assert row.tags_per_hour_mean == pytest.approx(v.mean())
+        assert row.tags_per_hour_se == pytest.approx(v.std(ddof=1) / np.sqrt(3))
+    assert "first_delivery_s_censored" in summary.columns  # replicates without a delivery
+    assert (out / "summary.csv").is_file() and (out / "sweep.json").is_file()
+
+
+def test_paired_rows_pair_the_on_and_off_points_over_common_seeds(small):
+    _, out, res = small
+    paired = pd.read_parquet(out / "paired.parquet")
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert len(paired) == 4  # 2 cluster layouts x 2 zipped settings
+    r = paired.iloc[0]
+    sel = (runs["tags.clusters"] == r["tags.clusters"]) & (runs["robots.count"] == r["robots.count"])
+    off = runs[sel & ~runs["drone.enabled"]].set_index("replicate").tags_per_hour
+    on = runs[sel & runs["drone.enabled"]].set_index("replicate").tags_per_hour
+    assert r["off_mean"] == pytest.approx(off.mean()) and r["on_mean"] == pytest.approx(on.mean())
+    assert r["diff"] == pytest.approx((on - off).mean())
+
+
+def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_tables(small):
+    f, out, res = small
+    # one point lost, and two more replicates asked for
+    files = sorted((out / "points").glob("*.parquet"))
+    files[0].unlink()
+    again = run_sweep(load_sweep(f), out, replicates=5, progress=False)
+    assert again.ran == 8 and again.reused == 0
+    for p in sorted((out / "points").glob("*.parquet")):
+        assert sorted(pd.read_parquet(p).replicate) == [0, 1, 2, 3, 4]
+    old = res.runs.sort_values(["point", "replicate"]).reset_index(drop=True)
+    new = again.runs[again.runs.replicate < 3].sort_values(["point", "replicate"]).reset_index(drop=True)
+    pd.testing.assert_frame_equal(old, new)
+    third = run_sweep(load_sweep(f), out, replicates=5, progress=False)
+    assert third.ran == 0 and third.reused == 8
+
+
+def test_loky_and_dask_give_the_tables_of_one_process(small, tmp_path):
+    f, out, res = small
+    loky = run_sweep(load_sweep(f), tmp_path / "l", jobs=2, progress=False).runs
+    dask = run_sweep(load_sweep(f), tmp_path / "d", jobs=2, backend="dask", progress=False).runs
+    cols = [c for c in res.runs.columns]
+    key = ["point", "replicate"]
+    for other in (loky, dask):
+        pd.testing.assert_frame_equal(res.runs[cols].sort_values(key).reset_index(drop=True),
+                                      other[cols].sort_values(key).reset_index(drop=True))
+
+
+# --------------------------------------------------------- paired statistics --
+def test_the_paired_difference_interval_is_students_t():
+    rng = np.random.default_rng(np.random.SeedSequence(1))
+    off = rng.normal(10, 2, 25)
+    on = off * 1.3 + rng.normal(0, 1, 25)
+    s = paired_statistics(off, on)
+    d = on - off
+    half = stats.t.ppf(0.975, 24) * d.std(ddof=1) / np.sqrt(25)
+    assert s["diff_ci_low"] == pytest.approx(d.mean() - half)
+    assert s["diff_ci_high"] == pytest.approx(d.mean() + half)
+    assert s["ratio"] == pytest.approx(on.mean() / off.mean())
+    assert s["wilcoxon_p"] < 1e-3
+
+
+def test_the_ratio_interval_covers_the_true_ratio_about_95_percent_of_the_time():
+    """Paired samples whose means are in ratio 2 exactly: the bootstrap CI should
+    contain 2 in about 95 % of datasets (binomial test, fixed seeds)."""
+    hits, n_sets = 0, 80
+    for k in range(n_sets):
+        rng = np.random.default_rng(np.random.SeedSequence([5, k]))
+        base = rng.gamma(4.0, 5.0, 30)  # a layout's difficulty, shared by the pair
+        off = rng.poisson(base)
+        on = rng.poisson(2.0 * base)
+        s = paired_statistics(off, on, seed=k)
+        # the sample's own true ratio is 2 in expectation: test against the population
+        hits += s["ratio_ci_low"] <= 2.0 <= s["ratio_ci_high"]
+    assert stats.binomtest(hits, n_sets, 0.95).pvalue > 1e-3 and hits >= 0.85 * n_sets
+
+
+def test_identical_samples_have_no_difference():
+    s = paired_statistics([3, 4, 5], [3, 4, 5])
+    assert s["diff"] == 0 and s["wilcoxon_p"] == 1.0 and s["ratio"] == 1.0
+
+
+# -------------------------------------------------------------- any world --
+def test_a_world_with_a_run_replicate_hook_can_be_swept(tmp_path, monkeypatch):
+    """A stand-in world registered in abm.worlds: its config module loads, its
+    simulate.run_replicate makes the rows; the sweep needs nothing else."""
+    pkg = tmp_path / "toyworld"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "config.py").write_text(textwrap.dedent("""
+        from abm.fields import content_hash, read_toml
+        from abm.seeding import as_seed_sequence
+
+        class Config:
+            world = "toy"
+            source = "toy"
+            def __init__(self, values): self.values = values
+            def __getitem__(self, k): return self.values[k]
+            def config_hash(self): return content_hash(self.values)
+            def to_toml(self): return "\\n".join(f"{k} = {v!r}" for k, v in self.values.items())
+
+        def load_config(path, overrides=None, params_file=None):
+            values = {"gain": 1.0, "on": False}
+            values.update({k: v for k, v in read_toml(path).items() if k != "world"})
+            values.update(overrides or {})
+            return Config(values)
+    """))
+    (pkg / "simulate.py").write_text(textwrap.dedent("""
+        import numpy as np
+        def run_replicate(config, seed, replicate):
+            x = np.random.default_rng(seed).normal()
+            return {"seed": int(seed.entropy), "replicate": replicate,
+                    "config_hash": config.config_hash(),
+                    "score": (2.0 if config["on"] else 1.0) * config["gain"] * (1.0 + 0.01 * x)}
+    """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import abm.worlds
+
+    monkeypatch.setitem(abm.worlds.WORLDS, "toy", "toyworld.config")
+    (tmp_path / "toy.toml").write_text('world = "toy"\ngain = 3.0\n')
+    f = sweep_file(tmp_path, """
+        [sweep]
+        base = "toy.toml"
+        replicates = 4
+        metrics = ["score"]
+        paired = "on"
+        [grid]
+        "on" = [false, true]
+        "gain" = [1.0, 3.0]
+    """)
+    res = run_sweep(load_sweep(f), tmp_path / "o", progress=False)
+    # the same replicate seed at both points: each pair differs by exactly the factor 2
+    assert len(res.runs) == 16 and np.allclose(res.paired.ratio, 2.0, rtol=1e-12)
+
+
+# --------------------------------------------------------------- the study --
+def test_the_drone_study_sweeps_what_the_issue_names():
+    full, quick = load_sweep(DRONE), load_sweep(DRONE, quick=True)
+    keys = set(full.swept_keys)
+    assert {"drone.enabled", "arena.width_m", "robots.count", "tags.clusters",
+            "error.tag_detection", "search.step_s", "drone.lane_spacing_m"} <= keys
+    pts = [p for _, p in full.points()]
+    assert {p["arena.width_m"] for p in pts} == {2.5, 5.0, 10.0}
+    assert {p["robots.count"] for p in pts} == {1, 2, 4, 8}
+    assert {tuple(p["tags.clusters"]) for p in pts} == {(32,), (8,) * 4, (4,) * 8}
+    assert full.replicates >= 50 and full.paired.key == "drone.enabled"
+    assert full.ratio_threshold == 2.0
+    assert len(quick.points()) < len(pts) / 10 and quick.replicates >= 5
+    assert len(plan(quick)) == len(quick.points())  # every quick point is a valid config
+
+
+def test_the_sweep_command_runs_a_sweep_and_refuses_bad_input(tmp_path, cli_env):
+    f = sweep_file(tmp_path, SMALL.replace("replicates = 3", "replicates = 2"))
+    cmd = [sys.executable, "-m", "heteroswarm.cli", "sweep", str(f), "--out", str(tmp_path / "o"),
+           "--jobs", "1", "--no-progress"]
+    p = subprocess.run(cmd, env=cli_env, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "where the ratio reaches 2" in p.stdout and "paired.csv" in p.stdout
+    meta = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert meta["replicates"] == 2 and meta["seed"] == 7
+    bad = subprocess.run([*cmd[:4], str(tmp_path / "none.toml")], env=cli_env, cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "does not exist" in bad.stderr
+    bad = subprocess.run([*cmd, "--backend", "ray"], env=cli_env, cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "backend = 'ray' is not allowed" in bad.stderr
