@@ -44,6 +44,8 @@ RADIUS_TOL = 1e-9
 GABRIEL_TOL = 1e-9
 SEARCH_TOL = 1.0
 SPEED_TRIES = (1.0, 0.5, 0.25, 0.125, 0.0625, -0.5, 0.0)
+REVERSE_S = 1.0
+REVERSE_SPEED = 0.5
 SWEEPS = 6
 OUTSIDE, NEAR, FAR = 0, 1, 2
 
@@ -82,6 +84,7 @@ class Agent:
     sinr: float = 0.0
     gd: float = 0.0
     nxt: tuple = ()
+    reverse: int = 0
 
 
 @dataclass
@@ -190,17 +193,23 @@ def bicycle_arc(x, y, th, v, gamma, wheelbase, dt):
     return x + rad * (math.sin(th1) - math.sin(th)), y - rad * (math.cos(th1) - math.cos(th)), th1
 
 
+def virtual(vx, vy, ux, uy, dt, vmax):
+    wx = vx + ux * dt
+    wy = vy + uy * dt
+    sp = math.sqrt(wx * wx + wy * wy)
+    if sp > vmax:
+        wx *= vmax / sp
+        wy *= vmax / sp
+    return wx, wy
+
+
 def planar_to_bicycle(wx, wy, th, vmax, wheelbase, k, gmax):
     sp = math.sqrt(wx * wx + wy * wy)
     if sp < 1e-9:
         return 0.0, 0.0
     err = wrap(math.atan2(wy, wx) - th)
-    c = math.cos(err)
-    c = max(c, MIN_COS) if c >= 0.0 else min(c, -MIN_COS)
-    v = min(sp, vmax) * c
-    gd = math.atan(wheelbase * k * err / abs(v))
-    if v < 0.0:
-        gd = -gd
+    v = min(sp, vmax) * max(math.cos(err), MIN_COS)
+    gd = math.atan(wheelbase * k * err / v)
     return v, min(max(gd, -gmax), gmax)
 
 
@@ -220,7 +229,7 @@ class _Run:
                 vy=float(f[3]), th=float(f[4]), gam=float(f[5]), v=float(f[6]), psi=float(f[9]),
                 parent=int(i[2]), mode=int(i[3]), px=float(f[10]), py=float(f[11]),
                 gox=float(f[7]), goy=float(f[8]), goal_set=bool(i[5]), timer=int(i[6]),
-                track=bool(i[4])))
+                track=bool(i[4]), reverse=int(i[7])))
         self.ev = [float(w.ev[0]), float(w.ev[1]), int(w.ev[2]), bool(w.ev[3])]
         self.power = [float(p) for p in w.power]
         self.shadow = {}
@@ -517,7 +526,8 @@ class _Run:
         hi = s.r_rest - s.eps
         r = math.sqrt(ox * ox + oy * oy)
         if r < lo or r > hi:
-            rc = min(max(r, lo), hi)
+            rc = 2.0 * hi - r if r > hi else 2.0 * lo - r
+            rc = min(max(rc, lo), hi)
             if r > 0.0:
                 ox *= rc / r
                 oy *= rc / r
@@ -539,7 +549,8 @@ class _Run:
         dyr = rel.y - a.y
         d = math.sqrt(dxr * dxr + dyr * dyr)
         ks = g[G_SENSOR_SPRING]
-        if s.power_control and a.sinr < s.threshold_db:
+        if s.power_control and (a.sinr < s.threshold_db
+                                or (a.mode == QOS and a.sinr < s.qos_exit_db)):
             mode = QOS
             ux, uy = ks * dxr, ks * dyr
         elif a.kind == SENSOR and a.track:
@@ -576,6 +587,8 @@ class _Run:
         if mode != SEARCH:
             a.goal_set = False
         a.mode = mode
+        if mode in (PURSUIT, MANIPULATE):
+            return ux, uy
         ds = g[G_SENSOR_DAMPING]
         return ux - ds * a.vx, uy - ds * a.vy
 
@@ -623,8 +636,19 @@ class _Run:
                 if f == 0.0:
                     ex, ey, eth = a.x, a.y, a.th
                 a.nxt = (ex, ey, eth, vt, vt * math.cos(eth), vt * math.sin(eth))
-                return f == 0.0 and v != 0.0
-        return False
+                if f == 0.0 and v != 0.0:
+                    self.c["stalled"] += 1
+                if f < 0.0:
+                    a.reverse = 0 if v < 0.0 else int(math.ceil(REVERSE_S / s.dt))
+                return
+
+    def command(self, a, wx, wy, vmax):
+        s = self.s
+        if a.reverse > 0:
+            a.reverse -= 1
+            err = wrap(math.atan2(wy, wx) - a.th)
+            return -REVERSE_SPEED * vmax, (-s.steer_max if err > 0.0 else s.steer_max)
+        return planar_to_bicycle(wx, wy, a.th, vmax, s.wheelbase, self.g[G_HEADING], s.steer_max)
 
     def hub_disks(self, b, pts, adj):
         s = self.s
@@ -658,13 +682,11 @@ class _Run:
         disks = self.hub_disks(b, pts, adj)
         req2 = self.clearance2(ab.x, ab.y, segs)
         if ab.body == BICYCLE:
-            wx = ab.vx + ux * s.dt
-            wy = ab.vy + uy * s.dt
-            v, gd = planar_to_bicycle(wx, wy, ab.th, s.hub_vmax, s.wheelbase, self.g[G_HEADING],
-                                      s.steer_max)
+            wx, wy = virtual(ab.vx, ab.vy, ux, uy, s.dt, s.hub_vmax)
+            v, gd = self.command(ab, wx, wy, s.hub_vmax)
             ab.gd = gd
-            if self.ground_move(ab, v, disks, None, segs, req2):
-                self.c["stalled"] += 1
+            self.ground_move(ab, v, disks, None, segs, req2)
+            ab.nxt = ab.nxt[:4] + (wx, wy)
             return
         a2 = ux * ux + uy * uy
         if a2 > s.relay_amax * s.relay_amax:
@@ -710,10 +732,9 @@ class _Run:
             a.nxt = (a.x, a.y, a.th, 0.0, 0.0, 0.0)
             return
         ox, oy = self.repulsion(a.x, a.y, a.th)
-        wx = a.vx + (ux + ox) * s.dt
-        wy = a.vy + (uy + oy) * s.dt
         vmax = s.sensor_vmax if a.kind == SENSOR else s.manip_vmax
-        v, gd = planar_to_bicycle(wx, wy, a.th, vmax, s.wheelbase, self.g[G_HEADING], s.steer_max)
+        wx, wy = virtual(a.vx, a.vy, ux + ox, uy + oy, s.dt, vmax)
+        v, gd = self.command(a, wx, wy, vmax)
         a.gd = gd
         rel = self.agents[a.parent]
         w = s.eps / s.r_leaf
@@ -725,8 +746,8 @@ class _Run:
         if a.mode == SEARCH and rin * rin <= d2(a.x, a.y, rel.x, rel.y) <= rout * rout:
             band = (rel.x, rel.y, rin, rout)
         req2 = self.clearance2(a.x, a.y, self.segs)
-        if self.ground_move(a, v, disks, band, self.segs, req2):
-            self.c["stalled"] += 1
+        self.ground_move(a, v, disks, band, self.segs, req2)
+        a.nxt = a.nxt[:4] + (wx, wy)
 
     def evader(self):
         s = self.s
@@ -894,7 +915,8 @@ def run_reference(world: World, steps: int | None = None) -> Reference:
         e1, w1, q1 = r.stamp_all(t + 1)
         prev = out.curves[-1]
         out.curves.append((prev[0] + e1, w1, prev[2] + q1))
-        out.positions.append([(a.x, a.y, a.th, math.sqrt(a.vx * a.vx + a.vy * a.vy))
+        out.positions.append([(a.x, a.y, a.th, abs(a.v) if a.body == BICYCLE
+                               else math.sqrt(a.vx * a.vx + a.vy * a.vy))
                               for a in r.agents] + [(r.ev[0], r.ev[1], 0.0, 0.0)])
         out.modes.append([a.mode for a in r.agents] + [r.ev[2]])
         out.parents.append([a.parent for a in r.agents])

@@ -92,24 +92,19 @@ def servo(gamma, gamma_d, lam, dt, gmax):
 def planar_to_bicycle(wx, wy, th, vmax, wheelbase, k_heading, gmax):
     """Map a desired planar velocity w (m/s) to a bicycle's (v, gamma_d).
 
-    Desired heading psi = atan2(w); error e = wrap(psi - theta); signed speed
-    v = min(|w|, vmax) * cos e, with |cos e| kept >= MIN_COS (a car turns only
-    while it moves; a negative v backs toward a goal behind); gamma_d makes the
-    yaw rate k_heading * e: tan(gamma_d) = L k e / v, clipped to +-gmax.
+    Desired heading psi = atan2(w); error e = wrap(psi - theta); forward speed
+    v = min(|w|, vmax) * max(cos e, MIN_COS) (a car turns only while it moves, so
+    it keeps moving, slowly, while it turns round; it never chooses to back up:
+    switching between forward and reverse near |e| = 90 degrees makes the
+    steering chatter, the servo lagging each sign flip); gamma_d makes the yaw
+    rate k_heading * e: tan(gamma_d) = L k e / v, clipped to +-gmax.
     """
     sp = math.sqrt(wx * wx + wy * wy)
     if sp < 1e-9:
         return 0.0, 0.0
     err = wrap_angle(math.atan2(wy, wx) - th)
-    c = math.cos(err)
-    if c >= 0.0:
-        c = max(c, MIN_COS)
-    else:
-        c = min(c, -MIN_COS)
-    v = min(sp, vmax) * c
-    gd = math.atan(wheelbase * k_heading * err / abs(v))
-    if v < 0.0:
-        gd = -gd
+    v = min(sp, vmax) * max(math.cos(err), MIN_COS)
+    gd = math.atan(wheelbase * k_heading * err / v)
     return v, min(max(gd, -gmax), gmax)
 
 

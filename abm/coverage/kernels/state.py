@@ -41,7 +41,7 @@ MODE_NAMES = ("spring_mass", "follower", "spring", "search", "pursuit", "manipul
 # Float columns of the agents, float64[n, N_AF].
 X = 0  # m
 Y = 1
-VX = 2  # planar velocity, m/s (bicycles: v (cos th, sin th))
+VX = 2  # planar velocity, m/s (bicycles: of the law's point mass, which the car tracks)
 VY = 3
 TH = 4  # heading, rad (bicycles)
 GAM = 5  # steering angle gamma, rad (bicycles)
@@ -73,7 +73,8 @@ MODE = 3
 TRACK = 4  # 1 while a sensor tracks the evader / once a manipulator has seen D
 GOAL_SET = 5  # a search goal exists
 GOAL_TIMER = 6  # steps left before a new search goal
-N_AI = 7
+REVERSE = 7  # steps left of a reversing manoeuvre (a bicycle with no forward step)
+N_AI = 8
 
 # Evader state, float64[N_EV].
 E_X = 0
@@ -102,9 +103,13 @@ N_COUNTERS = 13
 R_SINR_MIN = 0  # dB over receiver-steps (+inf when there are no receivers)
 N_RESULTS = 1
 
-#: |cos(heading error)| never goes below this in the bicycle map, so that a
-#: car asked to turn keeps moving (it cannot turn in place).
+#: the bicycle map's speed factor cos(heading error) never goes below this, so
+#: that a car asked to turn keeps moving (it cannot turn in place).
 MIN_COS = 0.3
+#: a bicycle that finds no feasible forward step backs up on the opposite lock
+#: for this long (s), at this fraction of its top speed, turning its nose round.
+REVERSE_S = 1.0
+REVERSE_SPEED = 0.5
 #: constraint radii are shrunk by this fraction so rounding never breaks a link.
 RADIUS_TOL = 1e-9
 
@@ -168,8 +173,9 @@ class Settings(NamedTuple):
     sigma_db: float
     decorrelation: float
     psi0: float
-    threshold_lin: float
-    threshold_db: float
+    threshold_lin: float  # the power control's target, T + margin, linear
+    threshold_db: float  # T, dB
+    qos_exit_db: float  # T + hysteresis: a QoS return ends above this
     pmax: float
     pmin: float
     noise: float

@@ -50,7 +50,7 @@ from abm.coverage.gains import (
 )
 from abm.coverage.kernels.consensus import consensus_pass
 from abm.coverage.kernels.dynamics import bicycle_arc, planar_to_bicycle, servo, spring_accel
-from abm.coverage.kernels.geometry import disk_smax, motion_hit, point_segment_dist2
+from abm.coverage.kernels.geometry import disk_smax, motion_hit, point_segment_dist2, wrap_angle
 from abm.coverage.kernels.graph import bucket, disk_neighbours, gabriel_from_neighbours, reached_from
 from abm.coverage.kernels.radio import db_to_lin, path_gain, power_control, shadow_update, sinr_db
 from abm.coverage.kernels.raster import stamp_disk, stamp_sector
@@ -121,6 +121,9 @@ from abm.coverage.kernels.state import (
     PY,
     R_SINR_MIN,
     RADIUS_TOL,
+    REVERSE,
+    REVERSE_S,
+    REVERSE_SPEED,
     SENSOR,
     SINR,
     ST,
@@ -137,6 +140,7 @@ from abm.rng import normal, uniform
 #: a search goal closer than this (m) counts as reached
 SEARCH_TOL = 1.0
 #: fractions of the commanded speed a bicycle tries, in order, until its step is feasible
+#: (backing off at half speed is the escape when no forward step is)
 SPEED_TRIES = (1.0, 0.5, 0.25, 0.125, 0.0625, -0.5, 0.0)
 #: alternating-projection sweeps before the exact line search (relays)
 SWEEPS = 6
@@ -251,7 +255,7 @@ def ground_feasible(x, y, ex, ey, disks, nd, band, bx, by, rin, rout, segs, cand
 @nb.njit(cache=True)
 def ground_move(af, a, v, disks, nd, band, bx, by, rin, rout, segs, cand, nc, req2, s):
     """Write agent a's feasible end of step (NX, NY, NTH, NV) for commanded speed v;
-    returns True when the step had to stop (v > 0 asked, 0 taken)."""
+    returns the fraction of v taken (SPEED_TRIES: negative for the escape, 0 to stop)."""
     x = af[a, X]
     y = af[a, Y]
     th = af[a, TH]
@@ -277,8 +281,43 @@ def ground_move(af, a, v, disks, nd, band, bx, by, rin, rout, segs, cand, nc, re
             af[a, NV] = vt
             af[a, NVX] = vt * ect
             af[a, NVY] = vt * est
-            return f == 0.0 and v != 0.0
-    return False
+            return f
+    return 0.0
+
+
+@nb.njit(cache=True)
+def bicycle_command(af, ai, a, wx, wy, vmax, s, kh):
+    """(v, gamma_d) of bicycle a tracking the planar velocity w: the map of
+    :func:`planar_to_bicycle`, or, during a reversing manoeuvre, back up at
+    REVERSE_SPEED * vmax on the lock that turns the nose toward w."""
+    if ai[a, REVERSE] > 0:
+        ai[a, REVERSE] -= 1
+        err = wrap_angle(math.atan2(wy, wx) - af[a, TH])
+        return -REVERSE_SPEED * vmax, (-s.steer_max if err > 0.0 else s.steer_max)
+    return planar_to_bicycle(wx, wy, af[a, TH], vmax, s.wheelbase, kh, s.steer_max)
+
+
+@nb.njit(cache=True, inline="always")
+def after_move(ai, a, f, v, s, counters):
+    """Bookkeeping of a bicycle's step: count a stop; an escape starts (or ends) a
+    reversing manoeuvre."""
+    if f == 0.0 and v != 0.0:
+        counters[C_STALLED] += 1
+    if f < 0.0:
+        ai[a, REVERSE] = 0 if v < 0.0 else int(math.ceil(REVERSE_S / s.dt))
+
+
+@nb.njit(cache=True, inline="always")
+def virtual_velocity(vx, vy, ux, uy, dt, vmax):
+    """The planar law's point mass: w = v + u dt, at most vmax (m/s). A bicycle tracks
+    this velocity; it is the v of the damping terms."""
+    wx = vx + ux * dt
+    wy = vy + uy * dt
+    sp = math.sqrt(wx * wx + wy * wy)
+    if sp > vmax:
+        wx *= vmax / sp
+        wy *= vmax / sp
+    return wx, wy
 
 
 @nb.njit(cache=True)
@@ -465,8 +504,10 @@ def sense(t, af, ai, ev, s, astreams, counters):
 @nb.njit(cache=True)
 def new_search_goal(af, ai, k, i, s, g, astreams):
     """Next goal of a search: a step of length l ~ U[0.5, 1.5] * search_step along the
-    search heading turned by N(0, turn_sd^2), pulled radially into the band
-    [R_s + eps, R_eps - eps] about the relay; stored as an offset from the relay."""
+    search heading turned by N(0, turn_sd^2); a goal outside the band [R_s + eps,
+    R_eps - eps] about the relay is reflected radially back into it (a clamp would put
+    it on the edge beside the agent, which then crawls along the edge); stored as an
+    offset from the relay."""
     length = g[G_SEARCH_STEP] * (0.5 + uniform(astreams, k))
     psi = af[k, PSI] + g[G_SEARCH_TURN] * normal(astreams, k)
     ox = af[k, X] + length * math.cos(psi) - af[i, X]
@@ -475,7 +516,8 @@ def new_search_goal(af, ai, k, i, s, g, astreams):
     hi = s.r_rest - s.eps
     r = math.sqrt(ox * ox + oy * oy)
     if r < lo or r > hi:
-        rc = min(max(r, lo), hi)
+        rc = 2.0 * hi - r if r > hi else 2.0 * lo - r
+        rc = min(max(rc, lo), hi)
         if r > 0.0:
             ox *= rc / r
             oy *= rc / r
@@ -493,7 +535,8 @@ def new_search_goal(af, ai, k, i, s, g, astreams):
 @nb.njit(cache=True)
 def leaf_law(af, ai, ev, k, s, g, astreams):
     """Mode and planar law u (m/s^2) of ground agent k (eqs. sensd, mand, purs,
-    manipulate; search and QoS as documented)."""
+    manipulate; search and QoS as documented). The spring, search and QoS laws are
+    damped by -delta_k v; pursuit and manipulation are not (as in the paper)."""
     i = ai[k, PARENT]
     mode = ai[k, MODE]
     if mode == M_DISABLED or mode == M_HOLD:
@@ -508,7 +551,8 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
     ds = g[G_SENSOR_DAMPING]
     vx = af[k, VX]
     vy = af[k, VY]
-    if s.power_control and af[k, SINR] < s.threshold_db:
+    if s.power_control and (af[k, SINR] < s.threshold_db
+                            or (mode == M_QOS and af[k, SINR] < s.qos_exit_db)):
         mode = M_QOS
         ux = ks * dxr
         uy = ks * dyr
@@ -555,6 +599,9 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
     if mode != M_SEARCH:
         ai[k, GOAL_SET] = 0
     ai[k, MODE] = mode
+    if mode == M_PURSUIT or mode == M_MANIPULATE:
+        # eqs. (purs) and (manipulate) carry no damping: the agent closes at its speed cap
+        return ux, uy
     return ux - ds * vx, uy - ds * vy
 
 
@@ -742,7 +789,10 @@ def record(t, af, ai, ev, s, power, tr_f, tr_i, tr_sinr, tr_power):
         tr_f[t, a, 0] = af[a, X]
         tr_f[t, a, 1] = af[a, Y]
         tr_f[t, a, 2] = af[a, TH]
-        tr_f[t, a, 3] = math.sqrt(af[a, VX] * af[a, VX] + af[a, VY] * af[a, VY])
+        if ai[a, BODY] == BICYCLE:
+            tr_f[t, a, 3] = abs(af[a, V])
+        else:
+            tr_f[t, a, 3] = math.sqrt(af[a, VX] * af[a, VX] + af[a, VY] * af[a, VY])
         tr_i[t, a, 0] = ai[a, MODE]
         tr_i[t, a, 1] = ai[a, PARENT]
         tr_sinr[t, a] = af[a, SINR] if a >= s.n_hub else np.nan
@@ -865,14 +915,14 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
             nd = hub_disks(af, b, s, bx, by, gg_start, gg_items, leaf_start, leaf_items, disks)
             req2 = required_clearance(af[b, X], af[b, Y], segs, cand, nc, s.clearance)
             if ai[b, BODY] == BICYCLE:
-                wx = af[b, VX] + ux * s.dt
-                wy = af[b, VY] + uy * s.dt
-                v, gd = planar_to_bicycle(wx, wy, af[b, TH], s.hub_vmax, s.wheelbase, kh,
-                                          s.steer_max)
+                wx, wy = virtual_velocity(af[b, VX], af[b, VY], ux, uy, s.dt, s.hub_vmax)
+                v, gd = bicycle_command(af, ai, b, wx, wy, s.hub_vmax, s, kh)
                 af[b, GD] = gd
-                if ground_move(af, b, v, disks, nd, False, 0.0, 0.0, 0.0, 0.0, segs, cand, nc,
-                               req2, s):
-                    counters[C_STALLED] += 1
+                f = ground_move(af, b, v, disks, nd, False, 0.0, 0.0, 0.0, 0.0, segs, cand, nc,
+                                req2, s)
+                after_move(ai, b, f, v, s, counters)
+                af[b, NVX] = wx
+                af[b, NVY] = wy
             else:
                 a2 = ux * ux + uy * uy
                 if a2 > s.relay_amax * s.relay_amax:
@@ -922,10 +972,9 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
                 continue
             ox, oy = obstacle_accel(af[k, X], af[k, Y], af[k, CT], af[k, ST], s, eta, fan, segs,
                                     cand, nc)
-            wx = af[k, VX] + (ux + ox) * s.dt
-            wy = af[k, VY] + (uy + oy) * s.dt
             vmax = s.sensor_vmax if ai[k, KIND] == SENSOR else s.manip_vmax
-            v, gd = planar_to_bicycle(wx, wy, af[k, TH], vmax, s.wheelbase, kh, s.steer_max)
+            wx, wy = virtual_velocity(af[k, VX], af[k, VY], ux + ox, uy + oy, s.dt, vmax)
+            v, gd = bicycle_command(af, ai, k, wx, wy, vmax, s, kh)
             af[k, GD] = gd
             i = ai[k, PARENT]
             w = s.eps / s.r_leaf
@@ -941,9 +990,11 @@ def run_coverage(s, g, af, ai, ev, power, shadow, shadow_step, segs, sg_start, s
                 d2 = dx * dx + dy * dy
                 band = rin * rin <= d2 <= rout * rout
             req2 = required_clearance(af[k, X], af[k, Y], segs, cand, nc, s.clearance)
-            if ground_move(af, k, v, disks, 1, band, af[i, X], af[i, Y], rin, rout, segs, cand,
-                           nc, req2, s):
-                counters[C_STALLED] += 1
+            f = ground_move(af, k, v, disks, 1, band, af[i, X], af[i, Y], rin, rout, segs, cand,
+                            nc, req2, s)
+            after_move(ai, k, f, v, s, counters)
+            af[k, NVX] = wx
+            af[k, NVY] = wy
         ex, ey = evader_step(af, ai, ev, s, segs, sg_start, sg_items, cand)
         # commit
         for a in range(n):
