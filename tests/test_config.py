@@ -88,6 +88,9 @@ def test_the_test_bed_preset_holds_the_feb_2013_numbers():
     assert cfg["search.step_s"] == pytest.approx(0.3 + 1.0 + 2 * 0.05)
     assert cfg["search.turn_s"] == 1.0 and cfg["search.turn_chunk_rad"] == pytest.approx(np.pi / 6 + 0.001)
     assert cfg["drone.waypoint_weight"] == np.finfo(np.float32).max  # FLT_MAX roundels
+    # a waypoint for every roundel message: as many as the drone's looks in a run
+    assert cfg["drone.max_reports"] >= cfg["duration_s"] / cfg["drone.look_s"]
+    assert cfg["tags.found_stay"] is True  # QR tags read, not carried
     p = cfg.parameter_dict
     assert cfg.parameters_tick_s == 0.25  # the server's quarter-second decay tick
     assert p["decayRate"] == 0.004753 and p["densityThreshold"] == 0.582126

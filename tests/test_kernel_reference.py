@@ -27,7 +27,7 @@ CASES = {
     "iant13-square-fast-travel": ("testbed", {"arena.shape": "square", "arena.height_m": 2.0,
                                               "robots.count": 5, "robots.speed_m_s": 0.9,
                                               "search.look_while_turning": False,
-                                              "search.pickup_radius_m": 0.2}),
+                                              "search.pickup_radius_m": 0.2, "tags.found_stay": False}),
 }
 
 
@@ -89,6 +89,22 @@ def test_the_comparison_covers_the_feb_2013_clock():
         jumps += int((step > 1).sum())
     assert {SCANNING, AT_NEST} <= states
     assert outside > 0 and jumps > 0
+
+
+def test_found_tags_stay_on_the_test_beds_floor_as_old_tags():
+    """The Feb 2013 QR tags were read, not carried: after a run each found tag's cell
+    holds -2 - its index (read as old), and the neighbour counts of later finds in a
+    cluster of 32 include the found ones (so they stay high)."""
+    cfg = load_config("testbed", {"drone.enabled": False})
+    world, ref = kernel_and_reference(cfg, 0)
+    found = world.deliv[: world.counters[C_DELIVERIES], 2]
+    lay = world.layout
+    assert len(found) > 10
+    assert np.array_equal(world.grid[lay.y[found], lay.x[found]], -2 - found)
+    gone = build_world(load_config("testbed", {"drone.enabled": False, "tags.found_stay": False}), 0)
+    run_foraging(*gone.kernel_args())
+    taken = gone.deliv[: gone.counters[C_DELIVERIES], 2]
+    assert np.all(gone.grid[lay.y[taken], lay.x[taken]] == -1)
 
 
 def test_a_changed_rule_is_detected():

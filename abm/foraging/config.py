@@ -109,6 +109,9 @@ FIELDS: tuple[Field, ...] = (
           0.0, 1e5),
     Field("tags.nest_clearance_m", "float", 0.0, "m",
           "minimum distance of a pile centre from the nest", 0.0, 1e5),
+    Field("tags.found_stay", "bool", False, "",
+          "found tags stay on the floor, read as old: a robot that reads one turns 180 "
+          "degrees away, and neighbour counts include them (the Feb 2013 trial's QR tags)"),
     Field("error.model", "str", "none", "",
           "sensor error: none, or observed (the localisation and travel error measured on "
           "the iAnts)", choices=("none", "observed")),
@@ -480,6 +483,9 @@ def _check_consistency(v: dict[str, Any], given: set[str]) -> None:
         raise ConfigError(
             f"tags.count = {v['tags.count']} does not fit: {where} has {cells - 1} free cells"
         )
+    if v["tags.found_stay"] and v["search.pickup_radius_m"] > 0:
+        raise ConfigError("tags.found_stay = true needs search.pickup_radius_m = 0 (old tags "
+                          "are read in the cell ahead)")
     if v["arena.shape"] == "circle" and v["arena.width_m"] != v["arena.height_m"]:
         raise ConfigError(
             f"arena.shape = 'circle' needs a square arena (the fence is inscribed in it); "

@@ -313,8 +313,9 @@ class ReferenceRun:
             for i in range(1, math.floor(a / s.turn_chunk) + 2):
                 done = min(i * s.turn_chunk, a)
                 r.heading = _wrap(h0 + sign * done)
-                if self.look(r, tick):
-                    return i * s.pass_cost + math.floor(done * s.rad_cost + 0.5), True
+                seen = self.look(r, tick)
+                if seen:  # a new tag ends the step; an old one ends the turn
+                    return i * s.pass_cost + math.floor(done * s.rad_cost + 0.5), seen == "new"
         else:
             r.heading = _wrap(r.heading + d)
         return self.turn_time(a), False
@@ -352,16 +353,16 @@ class ReferenceRun:
         r.heading, r.x, r.y = h, nx, ny
 
     def take(self, r: Robot, lx, ly, tick):
+        s = self.s
         tag = self.tag_at[(lx, ly)]
         self.picked.add(tag)
         count = 0
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 other = self.tag_at.get((lx + dx, ly + dy))
-                if other is not None and other not in self.picked:
-                    if self.world_rng.uniform() < self.s.p_neighbour:
+                if (dx or dy) and other is not None and (s.old_tags or other not in self.picked):
+                    if self.world_rng.uniform() < s.p_neighbour:
                         count += 1
-        s = self.s
         r.carrying, r.neighbours, r.picked_at = tag, count, tick
         r.site = self.noisy(lx, ly, s.loc_ax, s.loc_bx, s.loc_ay, s.loc_by)
         r.state = SCANNING if s.scan_cost > 0 else RETURNING
@@ -371,7 +372,8 @@ class ReferenceRun:
         tag = self.tag_at.get((x, y))
         return tag is not None and tag not in self.picked
 
-    def look(self, r: Robot, tick) -> bool:
+    def look(self, r: Robot, tick) -> str:
+        """'new' (picked up), 'old' (a found tag still on the floor) or ''."""
         s = self.s
         if s.pickup_r2 > 0.0:
             k = s.pickup_reach
@@ -382,15 +384,22 @@ class ReferenceRun:
                         continue
                     if self.free_tag(cx, cy) and self.world_rng.uniform() < s.p_tag:
                         self.take(r, cx, cy, tick)
-                        return True
-            return False
+                        return "new"
+            return ""
         lx, ly = _round(r.x + math.cos(r.heading)), _round(r.y + math.sin(r.heading))
-        if not self.free_tag(lx, ly):
-            return False
+        tag = self.tag_at.get((lx, ly))
+        if tag is None or (tag in self.picked and not s.old_tags):
+            return ""
         if self.world_rng.uniform() >= s.p_tag:
-            return False
+            return ""
+        if tag in self.picked:
+            return "old"
         self.take(r, lx, ly, tick)
-        return True
+        return "new"
+
+    def turn_around(self, r: Robot) -> int:
+        r.heading = _wrap(r.heading + math.pi)
+        return math.floor(math.pi * self.s.rad_cost + 0.5)
 
     def search(self, i, r: Robot, tick) -> int:
         s = self.s
@@ -413,8 +422,11 @@ class ReferenceRun:
                 spent = self.maybe_localise(r)
             r.moves += 1
             self.walk_one_cell(r)
-            if self.look(r, tick):
+            seen = self.look(r, tick)
+            if seen == "new":
                 return spent + ONE + s.scan_cost
+            if seen == "old":
+                spent += self.turn_around(r)
             r.since_localised += 1
             return s.step_cost + spent
         self.walk_one_cell(r)
@@ -423,8 +435,14 @@ class ReferenceRun:
         r.t_search += 1
         loc = self.maybe_localise(r)
         spent, found = self.do_turn(r, self.bend_inside(r, d), tick)
-        if found or (not s.look_turning and self.look(r, tick)):
+        if found:
             return s.step_cost + loc + s.scan_cost
+        if not s.look_turning:
+            seen = self.look(r, tick)
+            if seen == "new":
+                return s.step_cost + loc + s.scan_cost
+            if seen == "old":
+                spent += self.turn_around(r)
         r.since_localised += 1
         return s.step_cost + spent + loc
 

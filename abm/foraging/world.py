@@ -191,6 +191,7 @@ def make_settings(config: Config, trace: bool = False) -> Settings:
         nest_cost=fixed_time(c["robots.nest_time_s"], dt),
         localise_rate=float(c["search.localise_rate"]),
         localise_cost=fixed_time(c["search.localise_s"], dt),
+        old_tags=bool(c["tags.found_stay"]),
         pickup_r2=pickup * pickup, pickup_reach=int(math.floor(pickup)),
         nest_r2=nest_r * nest_r,
         circle=c["arena.shape"] == "circle", fence_r=fence_cells(c),

@@ -348,8 +348,11 @@ def turn(s, rs, rf, r, grid, d, tick, wrng):
         for i in range(1, passes + 1):
             done = min(i * s.turn_chunk, a)
             set_heading(rf, r, wrap_angle(h0 + sign * done))
-            if look(s, rs, rf, r, grid, tick, wrng):
+            seen = look(s, rs, rf, r, grid, tick, wrng)
+            if seen == SAW_NEW:
                 return -(i * s.pass_cost + np.int64(math.floor(done * s.rad_cost + 0.5)) + 1)
+            if seen == SAW_OLD:  # the robot stops turning and drives on (Ant.cpp randomWalk)
+                return i * s.pass_cost + np.int64(math.floor(done * s.rad_cost + 0.5))
     else:
         set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + d))
     return turn_cost(s, a)
@@ -412,20 +415,29 @@ def search_move(s, rs, rf, r, wrng):
     rs[r, R_Y] = ny
 
 
+#: What a look saw (:func:`look`).
+SAW_NOTHING = 0
+SAW_NEW = 1  # a tag, now picked up
+SAW_OLD = 2  # a tag already found, still on the floor (``old_tags``)
+
+
 @nb.njit(cache=True)
 def pick_up(s, rs, r, grid, lx, ly, tick, wrng):
-    """Take the tag at (lx, ly): count the tags left in the 3 x 3 block around it
-    (each seen with p_neighbour), remember the find's perturbed position and head
-    home (through the neighbour scan's pause, if it has one)."""
+    """Take the tag at (lx, ly): count the tags in the 8 cells around it (each seen
+    with p_neighbour; with ``old_tags`` the ones already found count too, as the
+    Feb 2013 robots counted every distinct tag they read), remember the find's
+    perturbed position and head home (through the neighbour scan's pause, if it
+    has one). With ``old_tags`` the tag stays on the floor, found."""
     t = grid[ly, lx]
-    grid[ly, lx] = -1
+    grid[ly, lx] = -2 - t if s.old_tags else -1
     n = 0
     for dy in range(-1, 2):
         for dx in range(-1, 2):
             cx = lx + dx
             cy = ly + dy
-            if 0 <= cx < s.width and 0 <= cy < s.height:
-                if grid[cy, cx] >= 0:
+            if (dx != 0 or dy != 0) and 0 <= cx < s.width and 0 <= cy < s.height:
+                g = grid[cy, cx]
+                if g >= 0 or (s.old_tags and g <= -2):
                     if uniform(wrng, 0) < s.p_neighbour:
                         n += 1
     rs[r, R_CARRY] = t
@@ -441,11 +453,12 @@ def pick_up(s, rs, r, grid, lx, ly, tick, wrng):
 
 @nb.njit(cache=True, inline="always")
 def look(s, rs, rf, r, grid, tick, wrng):
-    """Look for a tag and pick up one that is seen (p_tag); True on a find.
+    """Look for a tag (each seen with p_tag): SAW_NEW (and picked up), SAW_OLD (a tag
+    already found, with ``old_tags``) or SAW_NOTHING.
 
     ``pickup_r2 == 0``: the next cell along the heading (iAnt-Sim);
     otherwise every cell whose centre lies within the pickup radius of the
-    robot's, row by row, the first tag seen is taken.
+    robot's, row by row, the first tag seen is taken (old tags are not kept).
     """
     x = rs[r, R_X]
     y = rs[r, R_Y]
@@ -461,18 +474,29 @@ def look(s, rs, rf, r, grid, tick, wrng):
                     continue
                 if grid[cy, cx] >= 0 and uniform(wrng, 0) < s.p_tag:
                     pick_up(s, rs, r, grid, cx, cy, tick, wrng)
-                    return True
-        return False
+                    return SAW_NEW
+        return SAW_NOTHING
     lx = iround(x + rf[r, F_COS])
     ly = iround(y + rf[r, F_SIN])
     if lx < 0 or ly < 0 or lx >= s.width or ly >= s.height:
-        return False
-    if grid[ly, lx] < 0:
-        return False
+        return SAW_NOTHING
+    g = grid[ly, lx]
+    if g == -1 or (g < -1 and not s.old_tags):
+        return SAW_NOTHING
     if uniform(wrng, 0) >= s.p_tag:
-        return False
+        return SAW_NOTHING
+    if g < 0:
+        return SAW_OLD
     pick_up(s, rs, r, grid, lx, ly, tick, wrng)
-    return True
+    return SAW_NEW
+
+
+@nb.njit(cache=True)
+def turn_around(s, rf, r):
+    """Read an old tag: turn 180 degrees away from it (an align, rotation only, as
+    the Feb 2013 robot did); returns the time."""
+    set_heading(rf, r, wrap_angle(rf[r, F_HEADING] + math.pi))
+    return np.int64(math.floor(math.pi * s.rad_cost + 0.5))
 
 
 @nb.njit(cache=True)
@@ -515,8 +539,11 @@ def search_step(s, params, rs, rf, rrng, r, grid, tick, wrng):
             tc = localise(s, rs, r, wrng)
         rs[r, R_MOVES] += 1
         search_move(s, rs, rf, r, wrng)
-        if look(s, rs, rf, r, grid, tick, wrng):
+        seen = look(s, rs, rf, r, grid, tick, wrng)
+        if seen == SAW_NEW:
             return tc + FP_ONE + s.scan_cost
+        if seen == SAW_OLD:
+            tc += turn_around(s, rf, r)
         if s.localise_rate > 0.0:
             rs[r, R_SINCE_LOC] += 1
         return s.step_cost + tc
@@ -527,9 +554,15 @@ def search_step(s, params, rs, rf, rrng, r, grid, tick, wrng):
     if s.circle:
         d = fence_turn(s, rs, rf, r, d)
     tc = turn(s, rs, rf, r, grid, d, tick, wrng)
-    # looking while turning, the last pass has looked along the new heading
-    if tc < 0 or (not s.look_turning and look(s, rs, rf, r, grid, tick, wrng)):
+    if tc < 0:
         return s.step_cost + loc + s.scan_cost
+    # looking while turning, the last pass has looked along the new heading
+    if not s.look_turning:
+        seen = look(s, rs, rf, r, grid, tick, wrng)
+        if seen == SAW_NEW:
+            return s.step_cost + loc + s.scan_cost
+        if seen == SAW_OLD:
+            tc += turn_around(s, rf, r)
     rs[r, R_SINCE_LOC] += 1
     return s.step_cost + tc + loc
 

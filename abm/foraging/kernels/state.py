@@ -6,7 +6,9 @@ numba reference-counts every array passed to a call, so hot functions take
 few arrays (see bench/README.md).
 
 Coordinates are in cells: cell (i, j) has its centre at (i, j); the arena
-spans [-0.5, W - 0.5] x [-0.5, H - 0.5]. Time is in ticks, and the time an
+spans [-0.5, W - 0.5] x [-0.5, H - 0.5]. The grid holds each cell's tag index, -1
+for none, or -2 - index for a tag already found that stays on the floor
+(``old_tags``). Time is in ticks, and the time an
 action takes is counted in fixed-point ticks of ``FP_ONE`` units, so that a
 robot's clock (its search step, turn, travel of one cell, pauses) keeps the
 physical robot's durations whatever the tick: each tick a robot acts until
@@ -125,6 +127,7 @@ class Settings(NamedTuple):
     nest_cost: int  # pause at the nest after each trip
     localise_rate: float  # per step: P(re-localise after k steps) = 1 - exp(-rate k)
     localise_cost: int
+    old_tags: bool  # found tags stay on the floor (grid -2 - index): read as old, counted
     pickup_r2: float  # cells^2; 0: the robot sees the next cell along its heading
     pickup_reach: int  # cells to scan each way when pickup_r2 > 0
     nest_r2: float  # cells^2: home within this of the nest centre
