@@ -1,0 +1,313 @@
+"""The iAnt server on asyncio: connections, framing, group commit, shutdown
+(robots facts section 4; the protocol is :mod:`robots_firmware.server.lines`).
+
+Each connection is an :class:`asyncio.Protocol`: its bytes are framed and
+handled as they arrive, in order, and nothing one client does waits on
+another. Framing is byte-level and bounded: a line longer than
+:data:`~robots_firmware.server.lines.MAX_LINE` is refused and skipped up to
+its newline, a byte outside printable ASCII refuses its line, and a partial
+line left when a client disconnects is logged and dropped.
+
+Replies are sent only once their events are on disk (group commit): the
+events handled in one turn of the event loop, from every client with data
+in it, are written and fsynced together, and then their replies are sent,
+in the order their lines arrived. A client whose unsent
+replies pass ``max_unsent`` bytes is not read from until it catches up, and
+is disconnected if that takes longer than ``write_timeout_s``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import logging
+import socket
+import time
+
+from robots_firmware.server.journal import Journal, now_utc
+from robots_firmware.server.lines import MAX_LINE, error_reply
+from robots_firmware.server.trial import Trial
+
+__all__ = ["TrialServer", "escape"]
+
+_PRINTABLE = bytes(range(0x20, 0x7F))
+
+
+def escape(raw: bytes) -> str:
+    """``raw`` as printable text: bytes outside printable ASCII (and ``\\``) as ``\\xNN``."""
+    return "".join(chr(b) if 0x20 <= b < 0x7F and b != 0x5C else f"\\x{b:02x}" for b in raw)
+
+
+class _Committer:
+    """Group commit of the journal; replies wait for the batch holding their events.
+
+    The write and fsync run in the event loop's thread, once per loop turn
+    that appended rows, after every connection with data in that turn has
+    been handled: the batch is as large as the load makes it, and no other
+    thread has to win the GIL back before the replies can go out.
+    """
+
+    def __init__(self, journal: Journal, loop: asyncio.AbstractEventLoop):
+        self.journal = journal
+        self.loop = loop
+        self._replies: list[tuple[_Conn, str]] = []  # for the rows appended since the last write
+        self._scheduled = False
+        self.failed: BaseException | None = None
+        self.batches = 0
+
+    def append(self, fields: dict, tag_line=None) -> None:
+        if self.failed is not None:
+            return  # the server is stopping; nothing more is acknowledged
+        self.journal.append(fields, tag_line)
+        if not self._scheduled:
+            self._scheduled = True
+            self.loop.call_soon(self.commit)  # after the other clients' data of this loop turn
+
+    def reply(self, conn: "_Conn", text: str) -> None:
+        """Send ``text`` once every row appended so far is on disk."""
+        self._replies.append((conn, text))
+
+    def commit(self) -> None:
+        """Write and fsync the rows appended so far, then send their replies."""
+        self._scheduled = False
+        if self.failed is not None:
+            return
+        replies, self._replies = self._replies, []
+        try:
+            self.journal.write_out(self.journal.take())
+        except OSError as exc:  # the disk is gone: stop acknowledging anything
+            self.failed = exc
+            return
+        self.batches += 1
+        out: dict[_Conn, list[str]] = {}
+        for conn, text in replies:
+            out.setdefault(conn, []).append(text)
+        for conn, texts in out.items():
+            conn.send("\n".join(texts) + "\n")
+
+
+class _Conn(asyncio.Protocol):
+    """One client connection."""
+
+    def __init__(self, server: "TrialServer"):
+        self.server = server
+        self.id = next(server._ids)
+        self.peer = "?"
+        self.mac: str | None = None
+        self.transport: asyncio.Transport | None = None
+        self.buf = bytearray()
+        self.skipping = False  # inside an over-long line, up to its newline
+        self.why = "closed by the client"
+        self._stall: asyncio.TimerHandle | None = None
+        self.closed = asyncio.get_running_loop().create_future()
+
+    # -- asyncio.Protocol --------------------------------------------------
+    def connection_made(self, transport) -> None:
+        self.transport = transport
+        srv = self.server
+        sock = transport.get_extra_info("socket")
+        if sock is not None:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            if srv.send_buffer:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, int(srv.send_buffer))
+        transport.set_write_buffer_limits(high=srv.max_unsent)
+        peer = transport.get_extra_info("peername")
+        self.peer = f"{peer[0]}:{peer[1]}" if peer else "?"
+        srv._conns.add(self)
+        srv._event("connect", self, note="connected")
+        srv.log.info("connection %d from %s", self.id, self.peer)
+
+    def data_received(self, data: bytes) -> None:
+        srv = self.server
+        buf = self.buf
+        buf += data
+        while True:
+            nl = buf.find(b"\n")
+            if nl < 0:
+                if len(buf) > MAX_LINE:
+                    if not self.skipping:
+                        srv._refuse(self, escape(bytes(buf[:64])) + "...",
+                                    f"line too long (over {MAX_LINE} bytes)")
+                    self.skipping = True
+                    del buf[:]
+                return
+            raw = bytes(buf[:nl])
+            del buf[:nl + 1]
+            if self.skipping:
+                self.skipping = False
+                continue
+            if raw.endswith(b"\r"):
+                raw = raw[:-1]
+            if len(raw) > MAX_LINE:
+                srv._refuse(self, escape(raw[:64]) + "...", f"line too long (over {MAX_LINE} bytes)")
+            elif raw.translate(None, _PRINTABLE):
+                srv._refuse(self, escape(raw),
+                            f"bad byte 0x{raw.translate(None, _PRINTABLE)[0]:02x} in line")
+            else:
+                srv._line(self, raw.decode("ascii"))
+
+    def eof_received(self):
+        return False  # close our side too
+
+    def connection_lost(self, exc) -> None:
+        srv = self.server
+        if self._stall is not None:
+            self._stall.cancel()
+        if self.buf and self.why == "closed by the client":
+            srv._refuse(self, escape(bytes(self.buf[:MAX_LINE])),
+                        "no newline before the connection closed", reply=False)
+        if exc is not None and self.why == "closed by the client":
+            self.why = f"connection lost ({exc.__class__.__name__})"
+        srv._conns.discard(self)
+        if self.mac is not None and srv._by_mac.get(self.mac) is self:
+            del srv._by_mac[self.mac]
+        srv._event("disconnect", self, note=self.why)
+        srv.log.info("connection %d (%s) ended: %s", self.id, self.mac or self.peer, self.why)
+        if not self.closed.done():
+            self.closed.set_result(None)
+
+    def pause_writing(self) -> None:
+        # its replies pile up: read no more from it, and give it write_timeout_s to catch up
+        self.transport.pause_reading()
+        self._stall = asyncio.get_running_loop().call_later(self.server.write_timeout_s, self._stalled)
+
+    def resume_writing(self) -> None:
+        if self._stall is not None:
+            self._stall.cancel()
+            self._stall = None
+        if not self.transport.is_closing():
+            self.transport.resume_reading()
+
+    # -- ours ----------------------------------------------------------------
+    def _stalled(self) -> None:
+        self.abort("stalled: its replies were not read")
+
+    def abort(self, why: str) -> None:
+        if self.why == "closed by the client":
+            self.why = why
+        self.transport.abort()
+
+    def send(self, text: str) -> None:
+        if not self.transport.is_closing():
+            self.transport.write(text.encode("ascii"))
+
+
+class TrialServer:
+    """Serve one :class:`Trial` over TCP, logging to a :class:`Journal`.
+
+    ``clock``: seconds of the trial now (the CLI's counts wall time since the
+    trial began; the whole-loop test's is the simulated arena's). ``host``:
+    127.0.0.1 unless told otherwise; ``port`` 0 picks a free one (see
+    :attr:`address` after :meth:`start`). ``max_unsent`` (bytes),
+    ``write_timeout_s`` and ``send_buffer`` (the sockets' SO_SNDBUF, bytes;
+    None: the system's) bound what a client that stops reading can hold up.
+    ``log``: a :class:`logging.Logger` for the operator's log.
+    """
+
+    def __init__(self, trial: Trial, journal: Journal, clock, host: str = "127.0.0.1",
+                 port: int = 2223, *, max_unsent: int = 64 * 1024, write_timeout_s: float = 10.0,
+                 send_buffer: int | None = None, log: logging.Logger | None = None):
+        self.trial = trial
+        self.journal = journal
+        self.clock = clock
+        self.host = host
+        self.port = port
+        self.max_unsent = int(max_unsent)
+        self.write_timeout_s = float(write_timeout_s)
+        self.send_buffer = send_buffer
+        if log is None:
+            log = logging.getLogger("iant-server.quiet")
+            log.addHandler(logging.NullHandler())
+            log.propagate = False
+        self.log = log
+        self.address: tuple[str, int] | None = None
+        self._ids = itertools.count(1)
+        self._conns: set[_Conn] = set()
+        self._by_mac: dict[str, _Conn] = {}
+        self._server: asyncio.Server | None = None
+        self._committer: _Committer | None = None
+
+    # ------------------------------------------------------------ running --
+    async def start(self) -> tuple[str, int]:
+        """Listen; return the (host, port) bound."""
+        loop = asyncio.get_running_loop()
+        self._committer = _Committer(self.journal, loop)
+        self._server = await loop.create_server(lambda: _Conn(self), self.host, self.port,
+                                                reuse_address=True)
+        self.address = self._server.sockets[0].getsockname()[:2]
+        self._event("start", note=f"listening on {self.address[0]}:{self.address[1]}")
+        self.log.info("listening on %s:%s", *self.address)
+        return self.address
+
+    async def close(self) -> None:
+        """Stop listening, close every connection, write what is buffered."""
+        if self._server is not None:
+            self._server.close()
+        conns = list(self._conns)
+        for conn in conns:
+            conn.abort("server closing")
+        if conns:
+            await asyncio.gather(*(c.closed for c in conns))
+        if self._server is not None:
+            await self._server.wait_closed()
+        if self._committer is not None:
+            self._event("stop", note="server closed")
+            self._committer.commit()
+        self.log.info("closed")
+
+    @property
+    def failed(self) -> BaseException | None:
+        """The error that stopped the event log, if any (the server must stop)."""
+        return None if self._committer is None else self._committer.failed
+
+    def _event(self, kind: str, conn: _Conn | None = None, note: str = "", **fields) -> None:
+        row = {"kind": kind, "received_utc": now_utc(), "elapsed_s": float(self.clock()),
+               "note": note, **fields}
+        if conn is not None:
+            row.update(connection=conn.id, peer=conn.peer, mac=conn.mac)
+        self._committer.append(row)
+
+    # --------------------------------------------------------------- lines --
+    def _line(self, conn: _Conn, line: str) -> None:
+        t = time.time()
+        elapsed = float(self.clock())
+        out = self.trial.handle(line, conn.mac, elapsed)
+        if out.bind is not None and conn.mac != out.bind:
+            self._bind(conn, out.bind)
+        row = {**out.record, "kind": out.kind, "received_utc": now_utc(t), "elapsed_s": elapsed,
+               "connection": conn.id, "peer": conn.peer, "line": line, "reply": out.reply}
+        if out.kind not in ("roundel", "mocap"):  # drone lines speak for no robot
+            row.setdefault("mac", conn.mac)
+        if out.error:
+            self.log.warning("connection %d (%s): refused %r: %s", conn.id, conn.mac or conn.peer,
+                             line, out.record.get("note"))
+        self._committer.append(row, out.tag_line)
+        if out.reply is not None:
+            self._committer.reply(conn, out.reply)
+        if out.relay is not None:
+            self._relay(*out.relay)
+
+    def _refuse(self, conn: _Conn, text: str, reason: str, reply: bool = True) -> None:
+        self.trial.counts["errors"] += 1
+        answer = error_reply(reason) if reply else None
+        self.log.warning("connection %d (%s): refused %r: %s", conn.id, conn.mac or conn.peer,
+                         text, reason)
+        self._event("error", conn, note=reason, line=text, reply=answer)
+        if answer is not None:
+            self._committer.reply(conn, answer)
+
+    def _bind(self, conn: _Conn, mac: str) -> None:
+        old = self._by_mac.get(mac)
+        conn.mac = mac
+        self._by_mac[mac] = conn
+        if old is not None and old is not conn:  # the robot came back on a new connection
+            self.log.info("robot %s moved from connection %d to %d", mac, old.id, conn.id)
+            old.mac = None
+            old.abort(f"superseded by connection {conn.id} of the same robot")
+
+    def _relay(self, mac: str, line: str) -> None:
+        conn = self._by_mac.get(mac)
+        if conn is None:
+            self.log.info("heading for %s not relayed: not connected", mac)
+            return
+        self._committer.reply(conn, line)
