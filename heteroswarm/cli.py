@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from heteroswarm import config, coverage, demo, evolve, export, plot, reproduce, simulate, sweep
+from heteroswarm import config, coverage, demo, evolve, export, plot, reproduce, serve, simulate, sweep
 from heteroswarm.args import Parser, run_parser
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (simulate, coverage, config, sweep, evolve, export, reproduce, plot, demo)
+COMMANDS = (simulate, coverage, config, sweep, evolve, export, serve, reproduce, plot, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

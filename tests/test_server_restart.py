@@ -1,0 +1,222 @@
+"""A server killed at any moment loses no acknowledged event, and a restart
+with the same --log-dir continues the trial exactly: the same pheromones,
+found tags, robot state and random streams as a server that was never
+stopped (checked against a second server fed the same events). Ctrl-C and
+SIGTERM close a trial cleanly. The servers run as the real command line."""
+
+import csv
+import json
+import plistlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pandas as pd
+import pytest
+from server_support import link, running_server
+
+from robots_firmware.bridge import BridgeError
+from robots_firmware.server.inputs import load_server_config
+from robots_firmware.server.journal import REPLAYED
+
+TIMEOUT = 60.0  # s: bounds, never measurements
+PARAMS = {"controller": "cpfa7", "pheromoneDecayRate": 0.0, "pheromoneLayingRate": 1.5}
+MACS = [f"02:00:00:00:01:{i:02X}" for i in range(6)]
+
+
+def start(tmp_path, log_dir, cli_env, *extra):
+    """``heteroswarm serve`` on a free port of 127.0.0.1; (process, address)."""
+    params = tmp_path / "params.json"
+    params.write_text(json.dumps(PARAMS))
+    proc = subprocess.Popen([sys.executable, "-m", "heteroswarm.cli", "serve", "testbed",
+                             "--port", "0", "--log-dir", str(log_dir), "--seed", "3",
+                             "--params", str(params), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=cli_env,
+                            cwd=tmp_path)
+    first: list[str] = []
+    reader = threading.Thread(target=lambda: first.append(proc.stdout.readline()), daemon=True)
+    reader.start()
+    reader.join(TIMEOUT)
+    assert first and first[0].startswith("iAnt server on 127.0.0.1:"), (first, proc.stderr.read())
+    port = int(first[0].split("127.0.0.1:")[1].split(":")[0])
+    return proc, ("127.0.0.1", port)
+
+
+def script(mac, k):
+    """A robot's lines: register, then status, query, find (the server draws
+    the laying rule) and home, over and over."""
+    yield mac
+    j = 0
+    while True:
+        tag = 10000 * k + j
+        yield f"{mac},{j},{k},{j},"
+        yield f"{mac},{tag}"
+        yield f"{mac},{j},{10 * k + j},{j},tag,{tag},{j % 4}"
+        yield f"{mac},{j},0,0,home"
+        j += 1
+
+
+def run_robot(address, mac, k, acked, stop):
+    try:
+        with link(address, timeout=TIMEOUT) as c:
+            for line in script(mac, k):
+                if stop.is_set():
+                    return
+                c.send(line)
+                acked.append((line, c.readline()))  # only what the server answered
+    except (BridgeError, OSError):
+        return  # the server was killed
+
+
+def rows_of(log_dir):
+    with open(log_dir / "events.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def continuation(address):
+    """The same lines after a restart, to two servers: their replies must agree."""
+    out = []
+    conns = {mac: link(address, timeout=TIMEOUT) for mac in MACS}
+    try:
+        for j in range(40):
+            mac = MACS[j % len(MACS)]
+            c = conns[mac]
+            for line in (f"{mac},{900 + j},0,0,home", f"{mac},{900 + j},5,{j},tag,{77000 + j},{j % 5}",
+                         f"{mac},{900 + j},0,0,home"):
+                out.append(c.request(line))
+    finally:
+        for c in conns.values():
+            c.close()
+    return out
+
+
+def test_kill_9_mid_trial_then_restart_loses_nothing_acknowledged(tmp_path, cli_env):
+    log_dir = tmp_path / "trial"
+    proc, address = start(tmp_path, log_dir, cli_env)
+    acked = {mac: [] for mac in MACS}
+    stop = threading.Event()
+    robots = [threading.Thread(target=run_robot, args=(address, mac, k, acked[mac], stop))
+              for k, mac in enumerate(MACS)]
+    for t in robots:
+        t.start()
+    deadline = time.monotonic() + TIMEOUT
+    while sum(map(len, acked.values())) < 600:  # mid-trial: every robot busy
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(TIMEOUT)
+    stop.set()
+    for t in robots:
+        t.join(TIMEOUT)
+
+    # every acknowledged event is in the log, with the reply the robot got
+    rows = rows_of(log_dir)
+    logged = {(r["line"], r["reply"]) for r in rows}
+    for mac in MACS:
+        assert acked[mac] and set(acked[mac]) <= logged, mac
+    # a write cut short by the kill (or a power cut) leaves a partial last line
+    with open(log_dir / "events.csv", "ab") as fh:
+        fh.write(b"99999,2031-01-01T00:00:00.000000+00:00,1.5,3,1,127.0.0.1:1,home,02:00")
+
+    proc, address = start(tmp_path, log_dir, cli_env)
+    try:
+        assert "partial line" in (log_dir / "server.log").read_text()
+        with link(address, timeout=TIMEOUT) as c:
+            found = [int(line.split(",")[5]) for mac in MACS for line, _ in acked[mac]
+                     if ",tag," in line]
+            assert found and all(c.request(f"{MACS[0]},{t}") == f"{'tag'},{t},old" for t in found)
+        # each robot's tag file holds its logged finds
+        for mac in MACS:
+            want = "".join(r["line"] + "\n" for r in rows if r["kind"] == "tag" and r["mac"] == mac)
+            assert (log_dir / f"{mac.replace(':', '-')}.csv").read_text() == want
+        got = continuation(address)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 0, err
+    assert "trial closed" in out
+
+    # a server that was never stopped, fed the logged events, then the same continuation
+    params = tmp_path / "params.json"
+    cfg = load_server_config("testbed", params)
+    with running_server(tmp_path / "control", cfg, seed=3) as srv:
+        conns = {}
+        for r in rows:
+            if r["kind"] in REPLAYED:
+                c = conns.setdefault(r["mac"], link(srv.address, timeout=TIMEOUT))
+                assert c.request(r["line"]) == r["reply"]
+        for c in conns.values():
+            c.close()
+        assert continuation(srv.address) == got
+
+    # the closed trial: its summary, and the event table as Parquet
+    meta = plistlib.loads((log_dir / "trial.plist").read_bytes())
+    assert meta["heteroswarm"]["closed"] is True and meta["heteroswarm"]["restarts"] == 1
+    assert meta["tagCount"] == 32 and meta["valid"] is True
+    table = pd.read_parquet(log_dir / "events.parquet")
+    assert list(table["seq"]) == list(range(len(rows_of(log_dir))))
+    assert not (table["line"].str.startswith("99999")).any()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_and_sigterm_close_the_trial_cleanly(tmp_path, cli_env, sig):
+    log_dir = tmp_path / "trial"
+    proc, address = start(tmp_path, log_dir, cli_env)
+    with link(address, timeout=TIMEOUT) as c:
+        c.request(MACS[0])
+        assert c.request(f"{MACS[0]},1,5,6,tag,1,2,1") == "ok"
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 0, err
+    assert "trial closed: 1 robots, 1 tags found" in out
+    hs = plistlib.loads((log_dir / "trial.plist").read_bytes())["heteroswarm"]
+    assert hs["closed"] is True and hs["summary"]["tag_events"] == 1
+    kinds = list(pd.read_parquet(log_dir / "events.parquet")["kind"])
+    assert kinds[:2] == ["start", "connect"] and kinds[-1] == "stop"
+    assert (log_dir / "02-00-00-00-01-00.csv").read_text() == f"{MACS[0]},1,5,6,tag,1,2,1\n"
+
+
+def test_a_restart_that_would_not_continue_the_trial_is_refused(tmp_path, cli_env):
+    log_dir = tmp_path / "trial"
+    proc, _ = start(tmp_path, log_dir, cli_env)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=TIMEOUT)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**PARAMS, "pheromoneLayingRate": 2.0}))
+    for extra, message in (
+            (["--params", str(tmp_path / "params.json"), "--seed", "4"],
+             "holds a trial seeded 3; --seed 4 would not continue it"),
+            (["--params", str(other)], "holds a trial with config"),
+            ([], "holds a trial with config")):
+        p = subprocess.run([sys.executable, "-m", "heteroswarm.cli", "serve", "testbed", "--port", "0",
+                            "--log-dir", str(log_dir), *extra],
+                           capture_output=True, text=True, env=cli_env, timeout=TIMEOUT)
+        assert p.returncode == 2 and message in p.stderr and len(p.stderr.splitlines()) == 1, p.stderr
+
+
+def test_bad_input_is_one_line_and_exit_status_2(tmp_path, cli_env):
+    import socket
+
+    (tmp_path / "names.json").write_text('{"00:1E:C2:B4:2A": "Alice"}')
+    (tmp_path / "junk.plist").write_text("not a plist")
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    cases = [
+        (["--robots", "names.json"], "names.json: not a MAC address: '00:1E:C2:B4:2A'"),
+        (["--params", "junk.plist"], "as a plist"),
+        (["--known-only"], "--known-only needs a --robots table"),
+        (["--port", "70000"], "expected a TCP port in [0, 65535]"),
+        (["--port", str(busy.getsockname()[1])], f"cannot listen on 127.0.0.1:{busy.getsockname()[1]}"),
+    ]
+    try:
+        for extra, message in cases:
+            p = subprocess.run([sys.executable, "-m", "heteroswarm.cli", "serve", "testbed",
+                                "--log-dir", str(tmp_path / "t"), *extra], capture_output=True,
+                               text=True, env=cli_env, cwd=tmp_path, timeout=TIMEOUT)
+            assert p.returncode == 2 and message in p.stderr, (extra, p.stderr)
+            assert len(p.stderr.splitlines()) == 1, p.stderr
+    finally:
+        busy.close()
