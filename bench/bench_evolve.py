@@ -31,7 +31,36 @@ from evolve.presets import ga_preset
 TARGETS = {
     "speedup_2_workers": 1.8,
     "paper_scale_projected_min": 10.0,
+    "coverage_ga_projected_min": 10.0,
+    "coverage_speedup_2_workers": 1.8,
 }
+
+#: The coverage GA of the issue: population x generations x evaluations, and the
+#: post-evaluation runs per genome it is projected with.
+COVERAGE_GA = {"population": 50, "generations": 30, "evaluations": 4, "post_evaluations": 100}
+
+
+def coverage_ga() -> dict:
+    """The coverage GA on pursuit-evasion (its gains): evaluations per second with 1 and
+    2 workers over whole 50 x 4 generations (best of two interleaved rounds), and the
+    projected wall time of 50 x 30 x 4 with 2 workers, post-evaluation included (up to
+    6 candidates and 3 genomes, best, mean and default, x 100 runs)."""
+    from abm.coverage.config import load_config as load_coverage
+    from evolve.coverage import CoverageObjective
+
+    objective = CoverageObjective(load_coverage("pursuit-evasion"))
+    objective.warm()
+    c = COVERAGE_GA
+    rounds = [(evaluation_throughput(objective, 1, c["population"], c["evaluations"], 1),
+               evaluation_throughput(objective, 2, c["population"], c["evaluations"], 1))
+              for _ in range(2)]
+    one = max(r[0]["evals_per_s"] for r in rounds)
+    two = max(r[1]["evals_per_s"] for r in rounds)
+    runs = c["population"] * c["generations"] * c["evaluations"] + 9 * c["post_evaluations"]
+    projected = runs / two
+    return {"evals_per_s_1_worker": one, "evals_per_s_2_workers": two,
+            "speedup_2_workers": two / one, "runs": runs, "projected_wall_s": projected,
+            "projected_wall_min": projected / 60.0}
 
 
 def evaluation_throughput(objective, jobs: int, population: int = 100, evaluations: int = 8,
@@ -127,6 +156,7 @@ def run() -> dict:
         "speedup_2_workers": two["evals_per_s"] / one["evals_per_s"],
         "idle_overhead_fraction_2_workers": two["overhead_fraction"],
         "paper_scale_iant2013": scale,
+        "coverage_pursuit_evasion": coverage_ga(),
         "targets": TARGETS,
     }
 
@@ -151,6 +181,12 @@ def format_table(res: dict) -> str:
          f"{s['post_evaluation_s']:.1f} s"),
         ("projected iant2013 on iant-sim, 100 x 100 x 8 (target <= 10 min)",
          f"{s['projected_wall_min']:.1f} min"),
+        ("coverage GA (pursuit-evasion): evaluations/s, 1 and 2 workers",
+         (f"{res['coverage_pursuit_evasion']['evals_per_s_1_worker']:.1f} and "
+          f"{res['coverage_pursuit_evasion']['evals_per_s_2_workers']:.1f} runs/s "
+          f"({res['coverage_pursuit_evasion']['speedup_2_workers']:.2f}x; target >= 1.8)")),
+        ("projected coverage GA, 50 x 30 x 4 + post-evaluation (target <= 10 min)",
+         f"{res['coverage_pursuit_evasion']['projected_wall_min']:.1f} min"),
     ]
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

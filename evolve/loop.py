@@ -229,9 +229,11 @@ def run_generations(objective, ga: GASettings, state: GAState, evaluator: Evalua
             origin = np.full(ga.population, ORIGIN_INITIAL, dtype=np.int8)
             parents = np.full((ga.population, 2), -1, dtype=np.int64)
         else:
-            genomes, origin, parents = vary(state.genomes[-1], state.fitness(), ga,
-                                            objective.lows, objective.highs,
-                                            _generator(child(root, 1, g)))
+            genomes, origin, parents = vary(
+                state.genomes[-1], state.fitness(), ga, objective.lows, objective.highs,
+                _generator(child(root, 1, g)),
+                integer_genes=tuple(getattr(objective, "integer_genes", ())),
+                mutate_integers=getattr(objective, "mutate_integers", None))
         tasks = generation_tasks(root, g, genomes, ga.evaluations)
         t1 = time.perf_counter()
         scores = np.array(evaluator.evaluate(objective, tasks), dtype=np.float64)
@@ -301,19 +303,30 @@ def post_evaluate(objective, ga: GASettings, state: GAState, evaluator: Evaluato
     chosen = int(np.argmax([c["post"]["mean"] for c in cands]))
     mean_genome = clip_to_bounds(state.genomes[-1].mean(axis=0), objective.lows,
                                  objective.highs)
+    normalize = getattr(objective, "normalize", None)
+    if normalize is not None:  # e.g. integer genes of the mean back to a valid genome
+        mean_genome = normalize(mean_genome)
     rep_shared = [child(root, 5, 0, j) for j in range(n)]
     rep_own = [child(root, 5, 1, j) for j in range(n)]
-    best_scores, mean_scores = _round_scores(
-        evaluator, objective, [cands[chosen]["genome"], mean_genome], rep_shared, rep_own, piece)
+    report = [cands[chosen]["genome"], mean_genome]
+    # An objective with a reference genome (the hand-tuned defaults) has it measured
+    # on the same report seeds, so the gain from evolving is visible.
+    default = getattr(objective, "default_genome", None)
+    if default is not None:
+        report.append(np.asarray(default(), dtype=np.float64))
+    scores = _round_scores(evaluator, objective, report, rep_shared, rep_own, piece)
     state.post = {
         "candidates": cands,
         "chosen": chosen,
-        "best": {"genome": cands[chosen]["genome"], "scores": best_scores,
-                 "fitness": mean_se(best_scores)},
-        "mean": {"genome": mean_genome, "scores": mean_scores,
-                 "fitness": mean_se(mean_scores)},
+        "best": {"genome": cands[chosen]["genome"], "scores": scores[0],
+                 "fitness": mean_se(scores[0])},
+        "mean": {"genome": mean_genome, "scores": scores[1],
+                 "fitness": mean_se(scores[1])},
         "generations": state.generation,
     }
+    if default is not None:
+        state.post["default"] = {"genome": report[2], "scores": scores[2],
+                                 "fitness": mean_se(scores[2])}
     return state.post
 
 

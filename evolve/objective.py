@@ -11,7 +11,16 @@ so other worlds (the coverage world's gains) plug in without touching it.
 
 * :class:`evolve.foraging.ForagingObjective`: tags collected per run of a
   foraging world (DESIGN.md section 6), for either rule set;
+  :class:`evolve.coverage.CoverageObjective`: coverage of a coverage world,
+  its gains (and optionally the team's make-up);
   :func:`objective_for` picks a world config's objective.
+
+Optional hooks an objective may have, which the loop uses when present:
+``integer_genes`` and ``mutate_integers`` (genes with their own mutation),
+``normalize`` (a valid genome from any point of the box, e.g. the mean),
+``default_genome`` (measured on the report seeds beside the best),
+``genome_document`` (best.json's view of a genome) and ``genome_from_file``
+(``--initial``).
 * :class:`BenchmarkObjective`: DEAP's benchmark functions (negated, since
   the loop maximises), to test the loop against known optima.
 """
@@ -58,13 +67,26 @@ class Objective(Protocol):
         """Prepare the process for fast evaluation (compile kernels); idempotent."""
 
 
-def objective_for(config):
-    """The objective of a world config: what the GA maximises in that world."""
+def objective_for(config, team_design: bool = False, genes=None):
+    """The objective of a world config: what the GA maximises in that world.
+
+    ``team_design`` and ``genes`` (name -> (low, high) search bounds) are the
+    coverage objective's options; the foraging world refuses them.
+    """
+    from abm.errors import ConfigError
+
     world = getattr(config, "world", None)
     if world == "foraging":
         from evolve.foraging import ForagingObjective
 
+        if team_design or genes:
+            raise ConfigError("--team-design and --gene are for coverage worlds; the "
+                              "foraging world evolves its controller's parameters")
         return ForagingObjective(config)
+    if world == "coverage":
+        from evolve.coverage import CoverageObjective
+
+        return CoverageObjective(config, team_design=team_design, genes=genes)
     raise ValueError(f"no GA objective for the {world!r} world")
 
 

@@ -146,7 +146,8 @@ def select_elites(fitness: np.ndarray, k: int) -> np.ndarray:
 
 
 def vary(genomes: np.ndarray, fitness: np.ndarray, ga: GASettings,
-         lows: np.ndarray, highs: np.ndarray, rng: np.random.Generator):
+         lows: np.ndarray, highs: np.ndarray, rng: np.random.Generator,
+         integer_genes: tuple[int, ...] = (), mutate_integers=None):
     """The next generation from an evaluated one (generational replacement).
 
     Pseudocode::
@@ -155,6 +156,11 @@ def vary(genomes: np.ndarray, fitness: np.ndarray, ga: GASettings,
         for each of the P - elites children:
             p0, p1 = two independent tournaments
             child  = crossover(p0, p1), then mutation (clipped to bounds)
+
+    Integer genes (``integer_genes``, column indices) take no Gaussian
+    mutation: ``mutate_integers(children, rate, rng)`` mutates (and repairs)
+    them instead, with the objective's own operator (e.g. moving one agent
+    between the kinds of a team of fixed size).
 
     Returns ``(genomes, origin, parents)``: the new ``P x n`` array; origin
     codes (:data:`ORIGIN_ELITE` or :data:`ORIGIN_OFFSPRING`); and the
@@ -168,8 +174,13 @@ def vary(genomes: np.ndarray, fitness: np.ndarray, ga: GASettings,
     p0 = selTournamentDistinct(fitness, n_children, ga.tournament_size, rng)
     p1 = selTournamentDistinct(fitness, n_children, ga.tournament_size, rng)
     kids = crossover(genomes[p0], genomes[p1], ga.crossover_bias, rng)
+    crossed = kids
     kids = mutGaussianProportional(kids, ga.mutation_rate, ga.mutation_scale, lows, highs,
                                    rng, floor=ga.mutation_floor)
+    if integer_genes:
+        cols = list(integer_genes)
+        kids[:, cols] = crossed[:, cols]  # the Gaussian draws were taken, not applied
+        kids = mutate_integers(kids, ga.mutation_rate, rng)
     new = np.vstack([genomes[elites], kids])
     origin = np.array([ORIGIN_ELITE] * ga.elites + [ORIGIN_OFFSPRING] * n_children,
                       dtype=np.int8)

@@ -187,11 +187,13 @@ def post_frame(post: dict) -> pd.DataFrame:
         frames.append(pd.DataFrame({"round": "selection", "genome": f"candidate {k}",
                                     "source": c["source"], "evaluation": np.arange(c["scores"].size),
                                     "score": c["scores"]}))
-    for role in ("best", "mean"):
+    sources = {"best": "post-evaluated best", "mean": "per-gene mean of the final population",
+               "default": "the schema's default genome"}
+    for role in ("best", "mean", "default"):
+        if role not in post:
+            continue
         s = post[role]["scores"]
-        frames.append(pd.DataFrame({"round": "report", "genome": role,
-                                    "source": "post-evaluated best" if role == "best"
-                                    else "per-gene mean of the final population",
+        frames.append(pd.DataFrame({"round": "report", "genome": role, "source": sources[role],
                                     "evaluation": np.arange(s.size), "score": s}))
     return pd.concat(frames, ignore_index=True)
 
@@ -455,12 +457,20 @@ def best_document(state, objective) -> dict[str, Any]:
     tick_s = getattr(getattr(objective, "config", None), "parameters_tick_s", None)
     if tick_s is not None:
         doc["tick_s"] = float(tick_s)
+    # an objective may split its genome (e.g. the coverage gains and a team make-up)
+    split = getattr(objective, "genome_document", None)
+    doc.update(split(post["best"]["genome"]) if split is not None
+               else {"parameters": as_dict(post["best"]["genome"])})
     doc.update({
-        "parameters": as_dict(post["best"]["genome"]),
         "fitness": {**post["best"]["fitness"], "unit": unit,
                     "seeds": "post-evaluation report round, keys (5, 0|1, j)"},
         "mean_genome": as_dict(post["mean"]["genome"]),
         "mean_genome_fitness": {**post["mean"]["fitness"], "unit": unit},
+        **({"default_genome": as_dict(post["default"]["genome"]),
+            "default_genome_fitness": {**post["default"]["fitness"], "unit": unit,
+                                       "note": "the schema's defaults (hand-tuned) on the "
+                                               "same report seeds as the best"}}
+           if "default" in post else {}),
         "ga_fitness": {"mean": float(chosen["ga_fitness"]), "generation": chosen["generation"],
                        "individual": chosen["individual"], "n": int(state.ga["evaluations"]),
                        "note": "in-GA estimate (optimistic: best of noisy estimates)"},

@@ -169,14 +169,15 @@ def state_to_arrays(state: GAState) -> dict[str, np.ndarray]:
         cands = p["candidates"]
         out["post_cand_genomes"] = np.stack([c["genome"] for c in cands])
         out["post_cand_scores"] = np.stack([c["scores"] for c in cands])
-        for role in ("best", "mean"):
+        roles = [r for r in ("best", "mean", "default") if r in p]
+        for role in roles:
             out[f"post_{role}_genome"] = np.asarray(p[role]["genome"], dtype=np.float64)
             out[f"post_{role}_scores"] = np.asarray(p[role]["scores"], dtype=np.float64)
         post_meta = {
             "candidates": [{k: v for k, v in c.items() if k not in ("genome", "scores")}
                            for c in cands],
-            "chosen": p["chosen"], "generations": p["generations"],
-            "best_fitness": p["best"]["fitness"], "mean_fitness": p["mean"]["fitness"],
+            "chosen": p["chosen"], "generations": p["generations"], "roles": roles,
+            **{f"{r}_fitness": p[r]["fitness"] for r in roles},
         }
     meta = {
         "version": state.version, "seed": state.seed, "ga": state.ga,
@@ -222,13 +223,10 @@ def state_from_arrays(arrays) -> GAState:
         cg, cs = np.asarray(arrays["post_cand_genomes"]), np.asarray(arrays["post_cand_scores"])
         cands = [{**c, "genome": cg[k].copy(), "scores": cs[k].copy()}
                  for k, c in enumerate(pm["candidates"])]
-        state.post = {
-            "candidates": cands, "chosen": pm["chosen"], "generations": pm["generations"],
-            "best": {"genome": np.asarray(arrays["post_best_genome"]).copy(),
-                     "scores": np.asarray(arrays["post_best_scores"]).copy(),
-                     "fitness": pm["best_fitness"]},
-            "mean": {"genome": np.asarray(arrays["post_mean_genome"]).copy(),
-                     "scores": np.asarray(arrays["post_mean_scores"]).copy(),
-                     "fitness": pm["mean_fitness"]},
-        }
+        state.post = {"candidates": cands, "chosen": pm["chosen"],
+                      "generations": pm["generations"]}
+        for role in pm.get("roles", ("best", "mean")):
+            state.post[role] = {"genome": np.asarray(arrays[f"post_{role}_genome"]).copy(),
+                                "scores": np.asarray(arrays[f"post_{role}_scores"]).copy(),
+                                "fitness": pm[f"{role}_fitness"]}
     return state

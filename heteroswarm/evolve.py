@@ -7,13 +7,12 @@ run directory is created or touched, and before any cluster is contacted.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 from abm.errors import ConfigError
-from heteroswarm.args import jobs, seed
+from heteroswarm.args import jobs, json_line, seed
 
 __all__ = ["default_out", "register", "run"]
 
@@ -64,6 +63,12 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--initial", metavar="FILE",
                    help="start from a known parameter set (a parameter file or run directory; "
                         "all or some parameters): the first generation is it and its mutants")
+    p.add_argument("--team-design", dest="team_design", action="store_true",
+                   help="coverage worlds: also evolve how many of the N agents are relays, "
+                        "sensors and manipulators (N fixed)")
+    p.add_argument("--gene", dest="genes", action="append", default=[], metavar="NAME=LOW:HIGH",
+                   help="coverage worlds: search gene NAME only in [LOW, HIGH] (inside its "
+                        "schema bounds; repeatable)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: on a terminal; otherwise one line "
                         "per generation)")
@@ -75,6 +80,22 @@ def register(subparsers) -> argparse.ArgumentParser:
 def default_out(config, ga_name: str, seed: int) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     return Path("runs") / f"{config['name']}-{ga_name}-s{seed}-{stamp}"
+
+
+def parse_genes(items) -> dict[str, tuple[float, float]]:
+    """``["relay_spring=0.1:5"]`` -> {"relay_spring": (0.1, 5.0)}, or a one-line error."""
+    out = {}
+    for item in items:
+        name, sep, rng = item.partition("=")
+        low, sep2, high = rng.partition(":")
+        try:
+            if not (sep and sep2):
+                raise ValueError
+            out[name.strip()] = (float(low), float(high))
+        except ValueError:
+            raise ConfigError(f"--gene {item!r}: expected NAME=LOW:HIGH, e.g. "
+                              "relay_spring=0.1:5") from None
+    return out
 
 
 def _settings(args):
@@ -112,7 +133,12 @@ def _settings(args):
             config = run.load_config()
         else:
             config = load_config(args.config, args.overrides)
-        return objective_for(config), ga, seed, run.path, True
+        # the objective's options as the run stored them, unless given again
+        stored = run.read_settings()[2]
+        team = args.team_design or bool(stored.get("team_design", False))
+        genes = parse_genes(args.genes) or {k: tuple(v) for k, v in
+                                            stored.get("genes", {}).items()}
+        return objective_for(config, team, genes), ga, seed, run.path, True
     if args.config is None:
         raise ConfigError("PRESET_OR_TOML is required (a preset in data/ or a TOML file), "
                           "unless --resume RUN_DIR is given")
@@ -120,7 +146,7 @@ def _settings(args):
     ga = ga_preset(args.ga or "default").replace(**given)
     seed = 0 if args.seed is None else args.seed
     out = Path(args.out) if args.out is not None else default_out(config, ga.name, seed)
-    return objective_for(config), ga, seed, out, False
+    return objective_for(config, args.team_design, parse_genes(args.genes)), ga, seed, out, False
 
 
 def run(args) -> int:
@@ -145,17 +171,25 @@ def run(args) -> int:
                         progress=args.progress, initial=initial)
     if result.interrupted is not None:
         return 128 + int(result.interrupted)
-    best, mean = result.state.post["best"], result.state.post["mean"]
+    post = result.state.post
+    best, mean, default = post["best"], post["mean"], post.get("default")
     if args.json:
-        print(json.dumps({"run_dir": str(run_dir), "generations": result.state.generation,
-                          "seed": result.state.seed, "best": best["fitness"],
-                          "mean_genome": mean["fitness"],
-                          "parameters": dict(zip(objective.names, map(float, best["genome"])))}))
+        doc = {"run_dir": str(run_dir), "generations": result.state.generation,
+               "seed": result.state.seed, "best": best["fitness"],
+               "mean_genome": mean["fitness"],
+               "parameters": dict(zip(objective.names, map(float, best["genome"])))}
+        if default is not None:
+            doc["default_genome"] = default["fitness"]
+        print(json_line(doc))
     else:
         unit = objective.unit
-        print(f"best genome:  {best['fitness']['mean']:.3f} ± {best['fitness']['se']:.3f} "
-              f"{unit} over {best['fitness']['n']} fresh runs\n"
-              f"mean genome:  {mean['fitness']['mean']:.3f} ± {mean['fitness']['se']:.3f} "
-              f"{unit}\nrun directory: {run_dir} (best.json, best_parameters.csv, "
+
+        def line(label, f):
+            return (f"{label:<15}{f['mean']:.4g} ± {f['se']:.2g} {unit} over {f['n']} fresh "
+                    "runs\n")
+
+        print(line("best genome:", best["fitness"]) + line("mean genome:", mean["fitness"])
+              + (line("default genome:", default["fitness"]) if default is not None else "")
+              + f"run directory: {run_dir} (best.json, best_parameters.csv, "
               "generations.parquet, evaluations.parquet)")
     return 0
