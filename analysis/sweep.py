@@ -421,7 +421,13 @@ def _run_point(config, world: str, root_entropy: int, replicates: list[int]) -> 
 
     run, _ = world_runner(world)
     root = as_seed_sequence(root_entropy)
-    return [dict(run(config, child(root, i), i)) for i in replicates]
+    rows = []
+    for i in replicates:
+        try:
+            rows.append(dict(run(config, child(root, i), i)))
+        except ConfigError as exc:  # e.g. a layout that this replicate's seed cannot place
+            raise ConfigError(f"replicate {i}: {exc}") from None
+    return rows
 
 
 def _point_file(out: Path, config_hash: str, seed: int) -> Path:
@@ -547,7 +553,15 @@ def run_sweep(sweep: Sweep, out: str | Path, replicates: int | None = None,
     bar = tqdm(total=len(work), desc=f"sweep {sweep.name}", unit="point",
                disable=None if progress is None else not progress, leave=False)
     with _Backend(backend, jobs) as be:
-        for k, rows in be.map(_run_point, [(p.config, world, root, missing) for p, missing in work]):
+        results = be.map(_run_point, [(p.config, world, root, missing) for p, missing in work])
+        while True:
+            try:
+                k, rows = next(results)
+            except StopIteration:
+                break
+            except ConfigError as exc:
+                raise ConfigError(f"{sweep.source}: a point failed ({exc}); the points "
+                                  f"finished so far are kept in {out / 'points'}") from None
             p, _ = work[k]
             f = _point_file(out, p.config_hash, root)
             old = pd.read_parquet(f) if f.is_file() else None
@@ -563,6 +577,8 @@ def run_sweep(sweep: Sweep, out: str | Path, replicates: int | None = None,
         rows = pd.read_parquet(f)
         rows = rows[rows["replicate"] < reps].copy()
         for k, v in reversed(list(p.labels.items())):
+            if k in rows.columns:  # the world's row has it too (e.g. name): the same value
+                rows = rows.drop(columns=k)
             rows.insert(0, k, [v] * len(rows))
         rows.insert(0, "config_hash_point", p.config_hash)
         rows.insert(0, "block", p.block)
@@ -726,8 +742,12 @@ def format_paired(paired: pd.DataFrame, sweep: Sweep, limit: int | None = 40) ->
                      f"combinations by the estimate, {int(sure.sum())} with the whole 95 % CI "
                      "above it")
         if sure.any():
-            lines.append(paired.loc[sure, [*others, "ratio", "ratio_ci_low"]]
-                         .to_string(index=False))
+            above = paired.loc[sure, [*others, "ratio", "ratio_ci_low"]]
+            lines.append(above.head(limit or len(above)).to_string(index=False))
+            if limit is not None and len(above) > limit:
+                lines.append(f"... {len(above) - limit} more (paired.csv)")
+        lines.append(f"for each swept field, the combinations at each value whose ratio "
+                     f"reaches {t:g}:")
         for k in others:
             by = paired.groupby(k, sort=False)
             parts = [f"{v}: {int((g['ratio'] >= t).sum())}/{len(g)} (median "
