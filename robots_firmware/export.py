@@ -84,6 +84,11 @@ def load_source(source) -> tuple[RuleSet, np.ndarray, dict[str, Any]]:
         "source": str(path),
         "source_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
     }
+    from abm.foraging.config import parameter_file_tick
+
+    tick_s = parameter_file_tick(path)  # the set's time base, kept so it reads back alike
+    if tick_s is not None:
+        prov["tick_s"] = tick_s
     if path.suffix.lower() == ".json":
         data = json.loads(path.read_text())
         if isinstance(data, dict):
@@ -193,6 +198,7 @@ def render_json(rule_set: RuleSet, values, provenance: dict[str, Any] | None = N
         "format": "heteroswarm-parameters",
         "format_version": HEADER_VERSION,
         "controller": rule_set.name,
+        **({"tick_s": provenance["tick_s"]} if provenance and "tick_s" in provenance else {}),
         "parameters": rule_set.as_dict(vec),
         "robot": {
             "line": parameters_line(rule_set, vec),

@@ -363,3 +363,16 @@ def test_the_resolved_config_carries_its_time_base_through_toml(tmp_path):
     again = load_config(f)
     assert again.parameters_tick_s == cfg.parameters_tick_s
     assert np.array_equal(again.parameters, cfg.parameters)
+
+
+def test_an_exported_set_reads_back_in_its_own_time_base(tmp_path):
+    """heteroswarm export --format json keeps tick_s, so the set is not reinterpreted."""
+    from robots_firmware.export import export
+
+    vals = CPFA7.as_dict(CPFA7.defaults())
+    (tmp_path / "best.json").write_text(json.dumps({"controller": "cpfa7", "tick_s": 1.0,
+                                                     "parameters": vals}))
+    export(tmp_path / "best.json", "json", tmp_path / "out.json")
+    assert json.loads((tmp_path / "out.json").read_text())["tick_s"] == 1.0
+    cfg = load_config("testbed", params_file=tmp_path / "out.json")
+    assert cfg.parameters_tick_s == 1.0 and cfg.parameter_dict == vals
