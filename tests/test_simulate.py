@@ -145,3 +145,40 @@ def test_written_files_get_the_umask_mode_not_0600(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert (tmp_path / "f.txt").stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_the_trace_tables_hold_the_layout_the_waypoints_and_what_robots_carry(tmp_path):
+    """Tags: one row per tag, delivered at the run's delivery times, picked up before;
+    a tag picked but not delivered is the one a robot carries at the end. Waypoints:
+    as many as the run's lay counts, drone ones never decaying, robot ones with the
+    server's half-life (0.25 s ln 0.5 / ln(1 - 0.004753) = 36.4 s, facts 1.9)."""
+    import math
+
+    from abm.foraging.simulate import TAG_COLUMNS, WAYPOINT_COLUMNS
+
+    cfg = load_config("testbed", {"duration_s": 400.0})
+    res = simulate(cfg, replicates=2, seed=1, trace=True, progress=False)
+    tags, wps, agents = res.trace_tags, res.trace_waypoints, res.trace
+    assert list(tags.columns) == list(TAG_COLUMNS) and list(wps.columns) == list(WAYPOINT_COLUMNS)
+    for run in res.runs.itertuples():
+        t = tags[tags.replicate == run.replicate]
+        assert len(t) == 32 and (t.cluster_size == 32).all()
+        assert sorted(t.collected_s.dropna()) == sorted(run.delivery_times_s)
+        done = t.collected_s.notna()
+        assert t.picked_s[done].notna().all() and (t.picked_s[done] <= t.collected_s[done]).all()
+        held = t[t.picked_s.notna() & t.collected_s.isna()].tag
+        last = agents[(agents.replicate == run.replicate) & (agents.tick == agents.tick.max())
+                      & (agents.agent == "robot")]
+        assert sorted(held) == sorted(last.carrying[last.carrying >= 0])
+        w = wps[wps.replicate == run.replicate]
+        assert (w.source == "robot").sum() == run.robot_pheromones
+        assert (w.source == "drone").sum() == run.drone_waypoints
+    assert np.isinf(wps[wps.source == "drone"].half_life_s).all()
+    robot = wps[wps.source == "robot"]
+    assert len(robot) and np.allclose(robot.half_life_s, 0.25 * math.log(0.5) / math.log(1 - 0.004753))
+    assert (robot.removed_s.dropna() > robot.laid_s[robot.removed_s.notna()]).all()
+    # as CSV: the sibling tables beside the agents' file, each with its provenance line
+    res.write(trace=tmp_path / "t.csv")
+    for name in ("t.csv", "t.tags.csv", "t.waypoints.csv"):
+        assert read_metadata(tmp_path / name)["config_hash"] == cfg.config_hash()
+    assert len(pd.read_csv(tmp_path / "t.tags.csv", comment="#")) == 64
