@@ -163,6 +163,18 @@ def _median(runs: list[dict]) -> dict:
 
 
 def run() -> dict:
+    try:
+        before = os.sched_getaffinity(0)
+    except AttributeError:
+        before = None
+    try:
+        return _run()
+    finally:
+        if before is not None:  # later benchmarks in this process get every core back
+            os.sched_setaffinity(0, before)
+
+
+def _run() -> dict:
     pinned = _pin(1)
     with tempfile.TemporaryDirectory(prefix="hs_bench_server_") as tmp:
         env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
