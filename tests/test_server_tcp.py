@@ -171,3 +171,17 @@ def test_a_robot_that_reconnects_keeps_its_state(tmp_path):
         old.close()
         new.close()
         assert srv.trial.robots[MAC_A].registrations == 4
+
+
+def test_a_failure_inside_the_server_costs_the_robot_one_reply_not_its_connection(tmp_path):
+    with running_server(tmp_path / "t", CFG) as srv, link(srv.address) as a:
+        a.request(MAC_A)
+        real = srv.trial.store.select
+
+        def broken(tick):
+            raise RuntimeError("injected")
+
+        srv.trial.store.select = broken
+        assert a.request(f"{MAC_A},1,0,0,home") == "error,internal error (RuntimeError); see server.log"
+        srv.trial.store.select = real
+        assert a.request(f"{MAC_A},2,0,0,home") == "pheromone"

@@ -271,7 +271,12 @@ class TrialServer:
     def _line(self, conn: _Conn, line: str) -> None:
         t = time.time()
         elapsed = float(self.clock())
-        out = self.trial.handle(line, conn.mac, elapsed)
+        try:
+            out = self.trial.handle(line, conn.mac, elapsed)
+        except Exception as exc:  # noqa: BLE001 - a bug must not cost the robot its connection
+            self.log.exception("connection %d: handling %r failed", conn.id, line)
+            self._refuse(conn, line, f"internal error ({exc.__class__.__name__}); see server.log")
+            return
         if out.bind is not None and conn.mac != out.bind:
             self._bind(conn, out.bind)
         row = {**out.record, "kind": out.kind, "received_utc": now_utc(t), "elapsed_s": elapsed,
