@@ -126,6 +126,15 @@ def test_gains_files_json_toml_and_run_directories(tmp_path):
     assert load_config("pursuit-evasion", params_file=tmp_path / "g.toml").gain_dict["search_step"] == 8.0
     assert load_config("pursuit-evasion", params_file=run).gain_dict["follower_gain"] == 2.0
     assert load_gains_file(run / "best.json")["follower_gain"] == 2.0
+    # a team-design GA's best.json also carries the team make-up; --set still wins
+    (run / "best.json").write_text(json.dumps({"parameters": best, "team": {
+        "relays": 6, "sensors": 8, "manipulators": 6}}))
+    designed = load_config("pursuit-evasion", params_file=run)
+    assert (designed["team.relays"], designed["team.sensors"], designed["team.manipulators"]) == (6, 8, 6)
+    assert load_config("pursuit-evasion", {"team.relays": 4}, params_file=run)["team.relays"] == 4
+    (run / "best.json").write_text(json.dumps({"parameters": best, "team": {"hubs": 6}}))
+    with pytest.raises(ConfigError, match="unknown team key 'hubs'"):
+        load_config("pursuit-evasion", params_file=run)
     (tmp_path / "bad.json").write_text(json.dumps({"walkDropRate": 0.1}))
     (tmp_path / "oob.json").write_text(json.dumps({"heading_gain": 99.0}))
     for name, message in (("bad.json", "unknown gain walkDropRate"),

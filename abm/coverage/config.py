@@ -294,7 +294,9 @@ def load_config(
 
     ``overrides`` is a mapping of dotted keys to values, or an iterable of
     ``"key=value"`` strings as given to ``--set`` (values parsed as TOML);
-    ``params_file`` is a gains file (see :func:`load_gains_file`).
+    ``params_file`` is a gains file (see :func:`load_gains_file`); a GA run's
+    ``best.json`` may also carry the evolved team make-up (``team``: relays,
+    sensors, manipulators), which then replaces the file's.
     """
     if preset_or_path is None:
         raw: dict[str, Any] = {}
@@ -307,9 +309,12 @@ def load_config(
             raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a {WORLD} world")
     overrides = as_overrides(overrides)
     if params_file is not None:
+        gains, team = read_params_file(params_file)
         table = dict(SCHEMA.table(raw, "gains"))
-        table.update(load_gains_file(params_file))
+        table.update(gains)
         raw["gains"] = table
+        for key, val in team.items():
+            SCHEMA.apply_override(raw, f"team.{key}", val)
     for key, val in overrides.items():
         SCHEMA.apply_override(raw, key, val)
     return resolve(raw, source=source)
@@ -426,6 +431,16 @@ def load_gains_file(path: str | Path) -> dict[str, float]:
     run directory holding ``best.json``, and ``.toml`` (a ``[gains]`` table,
     or flat name = value pairs). Gains the file leaves out keep their values.
     """
+    return read_params_file(path)[0]
+
+
+TEAM_KEYS = ("relays", "sensors", "manipulators")
+
+
+def read_params_file(path: str | Path) -> tuple[dict[str, float], dict[str, int]]:
+    """(gains, team) of a gains file (:func:`load_gains_file`); ``team`` holds the
+    ``team`` object of a JSON file (a team-design GA's ``best.json``: counts of
+    relays, sensors, manipulators), empty when there is none."""
     path = Path(path)
     if path.is_dir():
         if (path / "best.json").is_file():
@@ -435,6 +450,7 @@ def load_gains_file(path: str | Path) -> dict[str, float]:
     if not path.is_file():
         raise ConfigError(f"gains file {str(path)!r} does not exist")
     suffix = path.suffix.lower()
+    team: dict[str, int] = {}
     if suffix == ".json":
         try:
             data = json.loads(path.read_text())
@@ -442,6 +458,12 @@ def load_gains_file(path: str | Path) -> dict[str, float]:
             raise ConfigError(f"cannot parse {path}: {exc}") from None
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: expected a JSON object of gain names to values")
+        if isinstance(data.get("team"), dict) and ("parameters" in data or "gains" in data):
+            team = data["team"]
+            unknown = [k for k in team if k not in TEAM_KEYS]
+            if unknown:
+                raise ConfigError(f"{path}: unknown team key {unknown[0]!r}; known: "
+                                  + ", ".join(TEAM_KEYS))
         for key in ("parameters", "gains"):
             if key in data:
                 data = data[key]
@@ -456,4 +478,4 @@ def load_gains_file(path: str | Path) -> dict[str, float]:
     else:
         raise ConfigError(f"{path}: unknown gains file type {suffix!r}; use .json or .toml")
     GAINS.vector(data, "")  # names and bounds
-    return {k: float(val) for k, val in data.items()}
+    return {k: float(val) for k, val in data.items()}, dict(team)
