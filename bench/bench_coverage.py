@@ -41,6 +41,7 @@ SCALING_AGENTS = (20, 40, 80, 120, 200)
 
 
 def kernel_seconds(cfg, seeds) -> list[float]:
+    """Seconds of the kernel alone for each seed."""
     out = []
     for seed in seeds:
         w = build_world(cfg, seed)
@@ -51,6 +52,7 @@ def kernel_seconds(cfg, seeds) -> list[float]:
 
 
 def agent_steps(cfg) -> int:
+    """Agents x steps of one run."""
     return cfg.agents * cfg.steps
 
 
@@ -142,6 +144,7 @@ def speed_floor(agents: int, steps: int = 2000) -> float:
 
 
 def reference_speedup(steps: int = 150) -> dict:
+    """Kernel vs the plain-Python reference on a short pursuit-evasion run."""
     cfg = load_config("pursuit-evasion", {"duration_s": steps * 0.1})
     tk = float(np.median(kernel_seconds(cfg, range(3))))
     t = time.perf_counter()
@@ -165,6 +168,7 @@ def startup() -> dict:
 
 
 def run() -> dict:
+    """Every figure of this section (bench/run.py collects it)."""
     warm_kernels()
     pe = load_config("pursuit-evasion")
     large = load_config("coverage-large")
@@ -189,6 +193,7 @@ def run() -> dict:
 
 
 def format_table(res: dict) -> str:
+    """The section's figures as printed lines."""
     lines = ["coverage kernel (one core)",
              f"  pursuit-evasion  {res['pursuit_evasion_agent_steps_per_s']:.3g} agent-steps/s",
              f"  coverage-large   {res['large_agent_steps_per_s']:.3g} agent-steps/s",

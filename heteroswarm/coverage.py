@@ -11,6 +11,7 @@ from heteroswarm.args import add_world_args, jobs, positive_int, seed
 
 
 def register(sub) -> argparse.ArgumentParser:
+    """Add the ``coverage`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("coverage", help="run seeded replicates of a coverage world",
                        description="Run N seeded replicates of a coverage world (relays, mobile "
                                    "sensors and manipulators kept connected to a base station) "
@@ -36,6 +37,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    """Run the subcommand; print the summary; write --out and --trace."""
     from abm.coverage.config import load_config
     from abm.coverage.simulate import simulate
     from abm.io import provenance, write_parquet

@@ -201,6 +201,7 @@ class Config:
 
     @property
     def gain_dict(self) -> dict[str, float]:
+        """The gains by name."""
         return GAINS.as_dict(self.gains)
 
     #: Generic name used by code that handles both worlds.
@@ -208,6 +209,7 @@ class Config:
 
     @property
     def homogeneous(self) -> bool:
+        """Whether this is the homogeneous baseline team."""
         return self.values["team.kind"] == HOMOGENEOUS
 
     @property
@@ -218,6 +220,7 @@ class Config:
 
     @property
     def steps(self) -> int:
+        """Steps of one run (duration / dt)."""
         return step_count(self.values)
 
     def to_dict(self) -> dict[str, Any]:

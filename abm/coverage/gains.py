@@ -62,21 +62,26 @@ class GainSchema:
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The gain names, in schema (vector) order."""
         return tuple(g.name for g in self.gains)
 
     @property
     def size(self) -> int:
+        """How many gains."""
         return len(self.gains)
 
     def index(self, name: str) -> int:
+        """Position of a gain in the vector."""
         return self.names.index(name)
 
     @property
     def lows(self) -> np.ndarray:
+        """Lower bounds, schema order."""
         return np.array([g.low for g in self.gains], dtype=np.float64)
 
     @property
     def highs(self) -> np.ndarray:
+        """Upper bounds, schema order."""
         return np.array([g.high for g in self.gains], dtype=np.float64)
 
     def defaults(self) -> np.ndarray:
@@ -105,6 +110,7 @@ class GainSchema:
         return arr
 
     def as_dict(self, vec) -> dict[str, float]:
+        """{name: value} of a gain vector."""
         return {n: float(v) for n, v in zip(self.names, np.asarray(vec, dtype=np.float64))}
 
     def random(self, rng: np.random.Generator) -> np.ndarray:

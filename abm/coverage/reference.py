@@ -51,10 +51,12 @@ OUTSIDE, NEAR, FAR = 0, 1, 2
 
 
 def wrap(a: float) -> float:
+    """An angle wrapped to [-pi, pi) (rad)."""
     return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 def d2(ax, ay, bx, by):
+    """Squared distance of two points (m^2)."""
     dx = ax - bx
     dy = ay - by
     return dx * dx + dy * dy
@@ -62,6 +64,7 @@ def d2(ax, ay, bx, by):
 
 @dataclass
 class Agent:
+    """One agent's state in the reference run."""
     kind: int
     body: int
     x: float
@@ -106,6 +109,7 @@ class Reference:
 
 # ------------------------------------------------------------- geometry ---
 def ray_hit(px, py, ux, uy, ax, ay, bx, by):
+    """Distance along a ray to a segment and its gradient (inf when it misses)."""
     ex = bx - ax
     ey = by - ay
     den = ux * ey - uy * ex
@@ -121,6 +125,7 @@ def ray_hit(px, py, ux, uy, ax, ay, bx, by):
 
 
 def motion_hit(px, py, dx, dy, ax, ay, bx, by):
+    """Fraction of a straight move at which it meets a segment (inf when it does not)."""
     ex = bx - ax
     ey = by - ay
     den = dx * ey - dy * ex
@@ -136,6 +141,7 @@ def motion_hit(px, py, dx, dy, ax, ay, bx, by):
 
 
 def seg_dist2(px, py, seg):
+    """Squared distance from a point to a segment (m^2)."""
     ax, ay, bx, by = seg
     ex = bx - ax
     ey = by - ay
@@ -150,6 +156,7 @@ def seg_dist2(px, py, seg):
 
 
 def disk_smax(px, py, dx, dy, cx, cy, r):
+    """Largest fraction of a move from inside a disk that stays inside it."""
     qx = px - cx
     qy = py - cy
     c0 = qx * qx + qy * qy - r * r
@@ -169,6 +176,7 @@ def disk_smax(px, py, dx, dy, cx, cy, r):
 
 
 def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
+    """OUTSIDE, NEAR or FAR: where a point lies in a field of view."""
     dx = px - ax
     dy = py - ay
     r2 = dx * dx + dy * dy
@@ -181,6 +189,7 @@ def in_sector(px, py, ax, ay, th, cos_half, rmin, rmax):
 
 
 def bicycle_arc(x, y, th, v, gamma, wheelbase, dt):
+    """Exact step of eq. (1) with v and gamma held: (x, y, heading) after dt."""
     if v == 0.0:
         return x, y, th
     w = v * math.tan(gamma) / wheelbase
@@ -194,6 +203,7 @@ def bicycle_arc(x, y, th, v, gamma, wheelbase, dt):
 
 
 def virtual(vx, vy, ux, uy, dt, vmax):
+    """The planar law's point-mass velocity w = v + u dt, at most vmax (m/s)."""
     wx = vx + ux * dt
     wy = vy + uy * dt
     sp = math.sqrt(wx * wx + wy * wy)
@@ -204,6 +214,7 @@ def virtual(vx, vy, ux, uy, dt, vmax):
 
 
 def planar_to_bicycle(wx, wy, th, vmax, wheelbase, k, gmax):
+    """(v, gamma_d) tracking the planar velocity (wx, wy)."""
     sp = math.sqrt(wx * wx + wy * wy)
     if sp < 1e-9:
         return 0.0, 0.0

@@ -308,6 +308,7 @@ class SimulationResult:
     seed: int
 
     def summary(self) -> dict:
+        """Mean and standard error per metric (:func:`summarize`)."""
         return summarize(self.runs, self.config)
 
 

@@ -120,10 +120,12 @@ class World:
 
     @property
     def n(self) -> int:
+        """All agents."""
         return self.settings.n
 
     @property
     def n_hub(self) -> int:
+        """Relays (backbone agents)."""
         return self.settings.n_hub
 
 
@@ -258,6 +260,7 @@ class _Placer:
         self.union = shapely.union_all(polys) if polys else None
 
     def ok(self, x: float, y: float) -> bool:
+        """Whether (x, y) is inside the workspace and clear of the obstacles."""
         import shapely
 
         c = self.clear
@@ -268,6 +271,7 @@ class _Placer:
         return self.union.distance(shapely.Point(x, y)) > c
 
     def in_disk(self, cx: float, cy: float, radius: float) -> tuple[float, float]:
+        """A uniform point of the disk of ``radius`` about (cx, cy), from the set-up stream."""
         ang = 2.0 * math.pi * self.rng.uniform()
         r = radius * math.sqrt(self.rng.uniform())
         return cx + r * math.cos(ang), cy + r * math.sin(ang)

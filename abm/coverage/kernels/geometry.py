@@ -98,6 +98,7 @@ def disk_smax(px, py, dx, dy, cx, cy, r):
 
 @nb.njit(cache=True, inline="always")
 def inside_disk(x, y, cx, cy, r):
+    """Whether (x, y) lies in the closed disk of radius r about (cx, cy) (m)."""
     dx = x - cx
     dy = y - cy
     return dx * dx + dy * dy <= r * r

@@ -20,6 +20,7 @@ GABRIEL_TOL = 1e-9
 
 @nb.njit(cache=True, inline="always")
 def sq(dx, dy):
+    """dx^2 + dy^2 (m^2)."""
     return dx * dx + dy * dy
 
 

@@ -33,6 +33,7 @@ def path_gain(dist, beta, l0, gain_k, lmin):
 
 @nb.njit(cache=True, inline="always")
 def db_to_lin(db):
+    """10^(db / 10)."""
     return math.exp(db * LN10_10)
 
 

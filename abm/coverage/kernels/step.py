@@ -238,6 +238,8 @@ def project_disks(x, y, tx, ty, disks, nd):
 
 @nb.njit(cache=True)
 def ground_feasible(x, y, ex, ey, disks, nd, band, bx, by, rin, rout, segs, cand, nc, req2):
+    """Whether a bicycle's end of step e is allowed: inside every disk, inside the band
+    when ``band``, and clear of the edges."""
     for d in range(nd):
         dx = ex - disks[d, 0]
         dy = ey - disks[d, 1]
@@ -322,6 +324,8 @@ def virtual_velocity(vx, vy, ux, uy, dt, vmax):
 
 @nb.njit(cache=True)
 def obstacle_accel(x, y, c0, s0, s, eta, fan, segs, cand, nc):
+    """Repulsion of eq. (conob) sensed by the ray fan of an agent at (x, y) with heading
+    cosine and sine (c0, s0) (m/s^2)."""
     if nc == 0:
         return 0.0, 0.0
     rho, gx, gy = ray_fan(x, y, c0, s0, fan, s.laser_range, segs, cand, nc)
@@ -332,6 +336,7 @@ def obstacle_accel(x, y, c0, s0, s, eta, fan, segs, cand, nc):
 
 @nb.njit(cache=True)
 def backbone_positions(af, s, bx, by):
+    """Relays' positions, then the base station's, into bx, by (m)."""
     nh = s.n_hub
     for i in range(nh):
         bx[i] = af[i, X]
@@ -359,6 +364,7 @@ def count_violations(af, ai, s, nb_start, nb_items, seen, queue):
 
 @nb.njit(cache=True)
 def build_leaf_lists(ai, s, leaf_start, leaf_items):
+    """CSR lists of each relay's ground agents, ascending."""
     nh = s.n_hub
     for i in range(nh + 1):
         leaf_start[i] = 0
@@ -784,6 +790,7 @@ def stamp_all(step, af, s, stamp, free, rstamp):
 
 @nb.njit(cache=True)
 def record(t, af, ai, ev, s, power, tr_f, tr_i, tr_sinr, tr_power):
+    """Write the state after step t into the trace arrays."""
     n = s.n
     for a in range(n):
         tr_f[t, a, 0] = af[a, X]
