@@ -130,6 +130,8 @@ def test_old_keys_say_what_replaced_them(tmp_path):
     f.write_text("[search]\ndelay_ticks = 4\n")
     with pytest.raises(ConfigError, match="replaced by search.step_s"):
         load_config(f)
+    with pytest.raises(ConfigError, match="replaced by search.step_s"):
+        load_config("testbed", ["search.delay_ticks=4"])
 
 
 def test_the_three_interface_keys_override():

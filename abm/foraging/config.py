@@ -317,6 +317,8 @@ def _apply_overrides(raw: dict, overrides: Mapping[str, Any], sources: dict, lab
     for k, val in overrides.items():
         if k == key:
             continue
+        if k in LEGACY_KEYS:
+            raise ConfigError(LEGACY_KEYS[k])
         SCHEMA.apply_override(raw, k, val)
         if k.startswith("parameters."):
             sources[k.split(".", 1)[1]] = label
