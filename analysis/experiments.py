@@ -2,8 +2,16 @@
 
 * :class:`Collection`: the test bed's collection rate with and without the
   drone, one cluster of 32 and four of 8 (paper section 4.3, Fig. 3b).
+* :class:`CoverageSinr`: SINR of one relay's receivers with and without power
+  control (paper section 3.3, Fig. sinrf).
+* :class:`CoverageSnapshots`: the pursuit-evasion run at three moments:
+  spring-mass expansion, search, pursuit (paper section 3.5, Fig. sim2).
+* :class:`CoverageTeams`: coverage over time of the heterogeneous team and
+  the homogeneous one (paper section 3.5: 63 % vs 22 %), and connectivity.
 * :class:`GACurves`: the GA that evolves the robots' parameters (paper
-  section 4; iAnt-Sim's GA at paper scale, ``iant2013`` on ``iant-sim``).
+  section 4; iAnt-Sim's GA at paper scale, ``iant2013`` on ``iant-sim``) and
+  the same GA over the coverage controller's gains (ours: the paper
+  hand-tuned them).
 
 Sizes: the full run uses paper-scale settings (at least 30 replicates per
 treatment; the GA at 100 x 100 x 8); ``quick`` the same code paths, smaller.
@@ -19,30 +27,12 @@ from scipy import stats
 
 from analysis.experiment import Claim, Experiment, Settings
 
-__all__ = ["EXPERIMENTS", "Collection", "GACurves", "paired_ratio"]
+__all__ = ["EXPERIMENTS", "Collection", "CoverageSinr", "CoverageSnapshots", "CoverageTeams",
+           "GACurves"]
 
 
 def _fmt(mean: float, se: float, n: int, digits: int = 1) -> str:
     return f"{mean:.{digits}f} ± {se:.{digits}f} (n = {n})"
-
-
-def paired_ratio(off: np.ndarray, on: np.ndarray, seed: int = 0,
-                 confidence: float = 0.95) -> dict[str, float]:
-    """mean(on) / mean(off) over paired replicates, with a paired bootstrap CI (BCa,
-    ``scipy.stats.bootstrap``) and the Wilcoxon signed-rank p-value of on - off."""
-    off = np.asarray(off, dtype=float)
-    on = np.asarray(on, dtype=float)
-    ratio = on.mean() / off.mean() if off.mean() > 0 else float("nan")
-    low = high = float("nan")
-    if len(off) >= 3 and off.mean() > 0 and np.ptp(np.concatenate([off, on])) > 0:
-        res = stats.bootstrap((off, on), lambda a, b: np.mean(b) / np.mean(a), paired=True,
-                              vectorized=False, n_resamples=2000, confidence_level=confidence,
-                              rng=np.random.default_rng(seed))
-        low, high = (float(v) for v in res.confidence_interval)
-    diff = on - off
-    p = float(stats.wilcoxon(diff).pvalue) if np.any(diff != 0) else 1.0
-    return {"ratio": float(ratio), "ci_low": low, "ci_high": high, "wilcoxon_p": p,
-            "n": int(len(off))}
 
 
 class Collection(Experiment):
@@ -77,14 +67,7 @@ class Collection(Experiment):
         say(f"  test bed, {n} replicates per treatment, drone off and on")
         runs = drone_comparison(load_config("testbed"), replicates=n, seed=settings.seed,
                                 jobs=settings.jobs, layouts=self.layouts)
-        table = comparison_table(runs)
-        paired = []
-        for name, grp in runs.groupby("treatment", sort=False):
-            off = grp[~grp.drone].sort_values("replicate").tags_per_hour.to_numpy()
-            on = grp[grp.drone].sort_values("replicate").tags_per_hour.to_numpy()
-            paired.append({"treatment": name, **paired_ratio(off, on, settings.seed)})
-        table = table.merge(pd.DataFrame(paired).drop(columns="ratio"), on="treatment")
-        return {"table": table, "runs": runs}
+        return {"table": comparison_table(runs, seed=settings.seed), "runs": runs}
 
     def figure(self, tables):
         from analysis.figures import collection_bars
@@ -97,7 +80,7 @@ class Collection(Experiment):
             out.append(Claim(
                 claim=f"the drone more than doubles the collection rate ({r.treatment})",
                 paper="ratio > 2 (3 replicates)",
-                ours=(f"ratio {r.ratio:.2f} [95 % CI {r.ci_low:.2f}, {r.ci_high:.2f}]; off "
+                ours=(f"ratio {r.ratio:.2f} [95 % CI {r.ratio_ci_low:.2f}, {r.ratio_ci_high:.2f}]; off "
                       f"{_fmt(r.off_mean, r.off_se, r.replicates)}, on "
                       f"{_fmt(r.on_mean, r.on_se, r.replicates)} tags/h"),
                 holds=bool(r.ratio > 2.0),
@@ -105,54 +88,291 @@ class Collection(Experiment):
         return out
 
 
-class GACurves(Experiment):
-    """The robots' GA (iAnt-Sim 2013's, on its world): fitness per generation."""
+def _coverage_world(**over):
+    from abm.coverage.config import load_config
 
-    name = "fig5_ga"
-    title = "GA fitness per generation: best and mean ± SD"
+    return load_config("pursuit-evasion", over or None)
+
+
+def _coverage_replicates(settings: Settings) -> int:
+    return 4 if settings.quick else 30
+
+
+class CoverageTeams(Experiment):
+    """Coverage over time, heterogeneous vs homogeneous team (same N, horizon, seeds)."""
+
+    name = "fig4_coverage"
+    title = "Coverage over time: heterogeneous vs homogeneous team (paper section 3.5)"
+    paper = {"heterogeneous": 0.63, "homogeneous": 0.22}
+
+    def configs(self):
+        return {team: _coverage_world(**{"team.kind": team}) for team in self.paper}
+
+    def key(self, settings):
+        return {"config_hashes": sorted(c.config_hash() for c in self.configs().values()),
+                "seed": settings.seed, "replicates": _coverage_replicates(settings)}
+
+    def run(self, settings, out, say):
+        from abm.coverage.simulate import simulate as coverage
+        from abm.stats import standard_error
+
+        n = _coverage_replicates(settings)
+        say(f"  pursuit-evasion, both teams, {n} replicates each")
+        runs, curves = [], []
+        for team, cfg in self.configs().items():
+            res = coverage(cfg, replicates=n, seed=settings.seed, jobs=settings.jobs,
+                           progress=False)
+            r = res.runs.assign(team=team)
+            runs.append(r.drop(columns=["coverage_curve", "coverage_instant_curve"]))
+            c = np.array([list(v) for v in r.coverage_curve], dtype=float)
+            dt = float(r.curve_interval_s.iloc[0])
+            curves.append(pd.DataFrame({
+                "team": team, "time_s": np.arange(c.shape[1]) * dt, "mean": c.mean(axis=0),
+                "se": standard_error(c, axis=0) if n > 1 else np.full(c.shape[1], np.nan),
+                "replicates": n}))
+        return {"curves": pd.concat(curves, ignore_index=True),
+                "runs": pd.concat(runs, ignore_index=True)}
+
+    def figure(self, tables):
+        from analysis.figures import coverage_curves
+
+        return coverage_curves(tables["curves"], self.paper)
+
+    def claims(self, tables):
+        runs = tables["runs"]
+        het = runs[runs.team == "heterogeneous"].sort_values("replicate").coverage.to_numpy()
+        hom = runs[runs.team == "homogeneous"].sort_values("replicate").coverage.to_numpy()
+        from analysis.sweep import paired_statistics
+
+        r = paired_statistics(hom, het)
+        n = len(het)
+        ratio_paper = self.paper["heterogeneous"] / self.paper["homogeneous"]
+        covers = r["ratio_ci_low"] <= ratio_paper <= r["ratio_ci_high"]
+        return [
+            Claim(claim="the heterogeneous team covers more of the workspace than the "
+                        "homogeneous one, by the paper's ratio",
+                  paper=f"63 % vs 22 % (ratio {ratio_paper:.1f})",
+                  ours=(f"ratio {r['ratio']:.2f} [95 % CI {r['ratio_ci_low']:.2f}, "
+                        f"{r['ratio_ci_high']:.2f}] (n = {n})"),
+                  holds=bool(covers), note=f"Wilcoxon p = {r['wilcoxon_p']:.2g}"),
+            Claim(claim="average coverage of each team (cells ever seen, 600 s)",
+                  paper="63 % and 22 %",
+                  ours=(f"{100 * het.mean():.1f} ± {100 * stats.sem(het):.1f} % and "
+                        f"{100 * hom.mean():.1f} ± {100 * stats.sem(hom):.1f} % (n = {n})"),
+                  holds=bool(abs(het.mean() - 0.63) < 0.05 and abs(hom.mean() - 0.22) < 0.05),
+                  note="the paper defines neither the metric nor the world's size"),
+            Claim(claim="connectivity is kept at all times",
+                  paper="Theorem 1 (no violation)",
+                  ours=(f"{int(runs.connectivity_violations.sum())} violations in "
+                        f"{len(runs)} runs x {int(runs.steps.iloc[0])} steps"),
+                  holds=bool(runs.connectivity_violations.sum() == 0)),
+        ]
+
+
+def _receivers_of_one_relay(trace: pd.DataFrame) -> pd.DataFrame:
+    """SINR over time of the receivers of one relay: the relay that ends with the most
+    sensors and manipulators (ties: the lowest id), up to two sensors and one
+    manipulator of those it ends with; NaN while an agent serves another relay."""
+    last = trace[trace.step == trace.step.max()]
+    ground = last[last.kind.isin(["sensor", "manipulator"]) & (last.relay >= 0)]
+    counts = ground.groupby("relay").size()
+    relay = int(counts[counts == counts.max()].index.min())
+    mine = ground[ground.relay == relay]
+    chosen = (list(mine[mine.kind == "sensor"].agent_id[:2])
+              + list(mine[mine.kind == "manipulator"].agent_id[:1]))
+    rows = trace[trace.agent_id.isin(chosen)].copy()
+    rows["sinr_db"] = rows.sinr_db.where(rows.relay == relay)
+    rows["relay_of_interest"] = relay
+    return rows[["agent_id", "kind", "step", "time_s", "sinr_db", "relay_of_interest"]]
+
+
+class CoverageSinr(Experiment):
+    """SINR of one relay's two sensors and manipulator, power control on and off."""
+
+    name = "fig2_sinr"
+    title = "SINR of one relay's receivers with and without power control (paper Fig. sinrf)"
+
+    def configs(self):
+        return {pc: _coverage_world(**{"radio.power_control": pc}) for pc in (True, False)}
+
+    def key(self, settings):
+        return {"config_hashes": sorted(c.config_hash() for c in self.configs().values()),
+                "seed": settings.seed, "replicates": _coverage_replicates(settings)}
+
+    def run(self, settings, out, say):
+        from abm.coverage.simulate import simulate as coverage
+
+        n = _coverage_replicates(settings)
+        say(f"  pursuit-evasion, power control on and off, {n} replicates each, one traced")
+        series, runs = [], []
+        for pc, cfg in self.configs().items():
+            traced = coverage(cfg, replicates=1, seed=settings.seed, trace=True, progress=False)
+            series.append(_receivers_of_one_relay(traced.trace).assign(power_control=pc))
+            res = coverage(cfg, replicates=n, seed=settings.seed, jobs=settings.jobs,
+                           progress=False)
+            runs.append(res.runs.drop(columns=["coverage_curve", "coverage_instant_curve"])
+                        .assign(threshold_db=cfg["radio.threshold_db"]))
+        return {"series": pd.concat(series, ignore_index=True),
+                "runs": pd.concat(runs, ignore_index=True)}
+
+    def figure(self, tables):
+        from analysis.figures import sinr_series
+
+        return sinr_series(tables["series"], float(tables["runs"].threshold_db.iloc[0]))
+
+    def claims(self, tables):
+        runs = tables["runs"]
+        on = runs[runs.power_control].sinr_below_fraction.to_numpy()
+        off = runs[~runs.power_control].sinr_below_fraction.to_numpy()
+        t = float(runs.threshold_db.iloc[0])
+        return [Claim(
+            claim="power control keeps the receivers' SINR above the threshold",
+            paper="SINR >= T throughout with power control (Fig. sinrf, top)",
+            ours=(f"{100 * on.mean():.1f} ± {100 * stats.sem(on):.1f} % of receiver-steps "
+                  f"below T = {t:g} dB with, {100 * off.mean():.1f} ± "
+                  f"{100 * stats.sem(off):.1f} % without (n = {len(on)})"),
+            holds=bool(on.mean() < 0.01),
+            note="where P_max is not enough the receiver drives back to its relay")]
+
+
+class CoverageSnapshots(Experiment):
+    """Three moments of one pursuit-evasion run."""
+
+    name = "fig3_snapshots"
+    title = "Snapshots of the pursuit-evasion run: spring-mass, search, pursuit (paper Fig. sim2)"
+
+    def key(self, settings):
+        return {"config_hashes": [_coverage_world().config_hash()], "seed": settings.seed}
 
     @staticmethod
-    def ga(settings: Settings):
+    def moments(trace: pd.DataFrame) -> dict[str, int]:
+        """Steps to show: spring-mass expansion (most relays in spring_mass, early), the
+        step with most ground agents searching, and the first pursuit (else the end)."""
+        ground = trace[trace.kind.isin(["sensor", "manipulator"])]
+        searching = ground[ground["mode"] == "search"].groupby("step").size()
+        pursuing = ground[ground["mode"] == "pursuit"].step
+        last = int(trace.step.max())
+        early = int(round(0.05 * last))
+        search = int(searching.idxmax()) if len(searching) else last // 2
+        pursuit = int(pursuing.min()) if len(pursuing) else last
+        return {"spring-mass": early, "search": search,
+                "pursuit" if len(pursuing) else "end (no pursuit)": pursuit}
+
+    def run(self, settings, out, say):
+        from abm.coverage.simulate import run_world, trace_frame
+        from abm.coverage.simulate import simulate as coverage
+        from abm.coverage.world import build_world
+        from abm.seeding import as_seed_sequence, child
+
+        cfg = _coverage_world()
+        n = 10 if settings.quick else 30
+        say(f"  pursuit-evasion: the first of {n} replicates with a capture, traced")
+        runs = coverage(cfg, replicates=n, seed=settings.seed, jobs=settings.jobs,
+                        progress=False).runs
+        caught = runs.index[runs.evader_captured.astype(bool)]
+        i = int(runs.replicate[caught[0]]) if len(caught) else 0
+        # replicate i of the table again, traced (simulate runs replicate i from child i)
+        world = build_world(cfg, child(as_seed_sequence(settings.seed), i), trace=True)
+        done = run_world(world)
+        tr = trace_frame(world, i)
+        dt = cfg["dt_s"]
+        frames = [tr[tr.step == step].assign(snapshot=f"{label} (t = {(step + 1) * dt:.0f} s)")
+                  for label, step in self.moments(tr).items()]
+        frames = pd.concat(frames, ignore_index=True)
+        frames["links"] = frames["links"].map(lambda v: [int(x) for x in v])
+        world = pd.DataFrame([{
+            "width_m": cfg["workspace.width_m"], "height_m": cfg["workspace.height_m"],
+            "target_x_m": float(done.target[0]), "target_y_m": float(done.target[1]),
+            "replicate": i,
+            "fov_range_m": cfg["vision.range_m"], "fov_min_range_m": cfg["vision.min_range_m"],
+            "fov_half_angle_rad": cfg["vision.half_angle_rad"]}])
+        obstacles = pd.DataFrame([{"obstacle": name, "vertex": k, "x_m": x, "y_m": y}
+                                  for name, poly in cfg.obstacles.items()
+                                  for k, (x, y) in enumerate(poly)])
+        return {"frames": frames, "world": world, "obstacles": obstacles}
+
+    def figure(self, tables):
+        from analysis.figures import snapshots
+
+        w = tables["world"].iloc[0]
+        obstacles = {name: grp.sort_values("vertex")[["x_m", "y_m"]].to_numpy().tolist()
+                     for name, grp in tables["obstacles"].groupby("obstacle")}
+        return snapshots(tables["frames"], obstacles, (w.width_m, w.height_m),
+                         (w.target_x_m, w.target_y_m),
+                         {"range_m": w.fov_range_m, "min_range_m": w.fov_min_range_m,
+                          "half_angle_rad": w.fov_half_angle_rad})
+
+    def claims(self, tables):
+        f = tables["frames"]
+        modes = set(f["mode"].astype(str))
+        return [Claim(claim="the team expands, searches and pursues the evader while "
+                            "connected (the scenario of Fig. sim2)",
+                      paper="spring-mass, search and pursuit modes",
+                      ours="modes seen: " + ", ".join(sorted(modes)),
+                      holds=bool({"spring_mass", "search", "pursuit"} <= modes))]
+
+
+class GACurves(Experiment):
+    """The GA on both worlds: the robots' parameters (iAnt-Sim 2013's GA on its world)
+    and the coverage controller's gains; fitness per generation."""
+
+    name = "fig5_ga"
+    title = "GA fitness per generation: best and mean ± SD (foraging and coverage)"
+
+    @staticmethod
+    def runs(settings: Settings) -> dict:
+        """label -> (run directory name, world config, GA settings)."""
+        from abm.foraging.config import load_config
         from evolve.presets import ga_preset
 
         if settings.quick:
-            return ga_preset("iant2013").replace(population=12, generations=4, evaluations=2,
-                                                 post_evaluations=20)
-        return ga_preset("iant2013").replace(post_evaluations=200)
-
-    @staticmethod
-    def world(settings: Settings):
-        from abm.foraging.config import load_config
-
-        return load_config("iant-sim", {"duration_s": 600.0} if settings.quick else None)
+            foraging = ga_preset("iant2013").replace(population=12, generations=4,
+                                                     evaluations=2, post_evaluations=20)
+            coverage = ga_preset("default").replace(population=8, generations=3,
+                                                    evaluations=2, post_evaluations=6)
+            fworld = load_config("iant-sim", {"duration_s": 600.0})
+            cworld = _coverage_world(duration_s=120.0)
+        else:
+            foraging = ga_preset("iant2013").replace(post_evaluations=200)
+            coverage = ga_preset("default").replace(population=50, generations=30,
+                                                    evaluations=4, post_evaluations=100)
+            fworld = load_config("iant-sim")
+            cworld = _coverage_world()
+        return {"foraging (iant2013 GA, iant-sim)": ("ga-foraging", fworld, foraging),
+                "coverage gains (default GA, pursuit-evasion)": ("ga-coverage", cworld,
+                                                                 coverage)}
 
     def key(self, settings):
-        return {"config_hashes": [self.world(settings).config_hash()],
-                "ga": self.ga(settings).as_dict(), "seed": settings.seed}
+        runs = self.runs(settings)
+        return {"config_hashes": [w.config_hash() for _, w, _ in runs.values()],
+                "ga": [g.as_dict() for _, _, g in runs.values()], "seed": settings.seed}
 
     def run(self, settings, out, say):
-        from evolve.foraging import ForagingObjective
         from evolve.loop import evolve
+        from evolve.objective import objective_for
         from evolve.rundir import load_run
 
-        ga, world = self.ga(settings), self.world(settings)
-        run_dir = Path(out) / "ga-foraging"
-        say(f"  foraging GA: {ga.name} on iant-sim, {ga.population} x {ga.generations} x "
-            f"{ga.evaluations}, run directory {run_dir}")
-        result = evolve(ForagingObjective(world), ga, settings.seed, jobs=settings.jobs,
-                        run_dir=run_dir, resume=None, progress=False)
-        if result.interrupted is not None:
-            raise KeyboardInterrupt
-        run = load_run(run_dir)
-        gens = run.generations.assign(run="foraging (iant2013, iant-sim)",
-                                      unit="tags collected per run")
-        first = run.evaluations[run.evaluations.generation == 0].fitness.to_numpy()
-        best = result.state.post["best"]["scores"]
-        post = pd.DataFrame({"run": "foraging (iant2013, iant-sim)",
-                             "genome": ["random (generation 0)"] * len(first)
-                             + ["evolved best"] * len(best),
-                             "score": np.concatenate([first, best])})
-        return {"generations": gens, "scores": post}
+        gens, scores = [], []
+        for label, (dirname, world, ga) in self.runs(settings).items():
+            run_dir = Path(out) / dirname
+            say(f"  {label}: {ga.population} x {ga.generations} x {ga.evaluations}, run "
+                f"directory {run_dir}")
+            objective = objective_for(world)
+            result = evolve(objective, ga, settings.seed, jobs=settings.jobs,
+                            run_dir=run_dir, resume=None, progress=False)
+            if result.interrupted is not None:
+                raise KeyboardInterrupt
+            run = load_run(run_dir)
+            gens.append(run.generations.assign(run=label, unit=objective.unit))
+            first = run.evaluations[run.evaluations.generation == 0].fitness.to_numpy()
+            post = result.state.post
+            parts = [("random (generation 0)", first), ("evolved best", post["best"]["scores"])]
+            if "default" in post:
+                parts.append(("hand-tuned defaults", post["default"]["scores"]))
+            scores += [pd.DataFrame({"run": label, "genome": name, "score": v})
+                       for name, v in parts]
+        return {"generations": pd.concat(gens, ignore_index=True),
+                "scores": pd.concat(scores, ignore_index=True)}
 
     def figure(self, tables):
         from analysis.figures import ga_curves
@@ -165,17 +385,23 @@ class GACurves(Experiment):
     def claims(self, tables):
         out = []
         for label, grp in tables["scores"].groupby("run", sort=False):
-            rnd = grp[grp.genome == "random (generation 0)"].score.to_numpy()
             best = grp[grp.genome == "evolved best"].score.to_numpy()
-            test = stats.mannwhitneyu(best, rnd, alternative="greater")
-            out.append(Claim(
-                claim=f"the GA evolves better parameters than random ones ({label})",
-                paper="evolved parameters (no value given)",
-                ours=(f"best {_fmt(best.mean(), stats.sem(best), len(best))} vs random "
-                      f"{_fmt(rnd.mean(), stats.sem(rnd), len(rnd))}"),
-                holds=bool(test.pvalue < 0.01), note=f"Mann-Whitney p = {test.pvalue:.2g}"))
+            for other, what in (("random (generation 0)", "random parameters"),
+                                ("hand-tuned defaults", "the hand-tuned gains")):
+                ref = grp[grp.genome == other].score.to_numpy()
+                if len(ref) == 0:
+                    continue
+                test = stats.mannwhitneyu(best, ref, alternative="greater")
+                digits = 1 if best.mean() > 5 else 3
+                out.append(Claim(
+                    claim=f"the GA evolves better than {what} ({label})",
+                    paper=("evolved parameters (no value given)" if other.startswith("random")
+                           else "gains tuned by hand (no value given)"),
+                    ours=(f"best {_fmt(best.mean(), stats.sem(best), len(best), digits)} vs "
+                          f"{_fmt(ref.mean(), stats.sem(ref), len(ref), digits)}"),
+                    holds=bool(test.pvalue < 0.01), note=f"Mann-Whitney p = {test.pvalue:.2g}"))
         return out
 
 
 #: The experiments in the report's order.
-EXPERIMENTS = [Collection, GACurves]
+EXPERIMENTS = [Collection, CoverageSinr, CoverageSnapshots, CoverageTeams, GACurves]

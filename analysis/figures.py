@@ -13,6 +13,13 @@ Figures (the reproduction's numbering, :mod:`analysis.reproduce`):
 1. :func:`collection_bars`: tags collected per hour, drone off and on, per
    layout, bars with standard-error whiskers (paper Fig. 3b).
 5. :func:`ga_curves`: best and mean +- SD fitness per generation of GA runs.
+2. :func:`sinr_series`: SINR over time of one relay's receivers, with and
+   without power control, the threshold as a line (paper Fig. sinrf).
+3. :func:`snapshots`: the coverage world at chosen steps: relays, sensors,
+   manipulators, links, fields of view, obstacles, target, evader, base
+   (paper Fig. sim2).
+4. :func:`coverage_curves`: coverage over time per team, mean with a
+   standard-error band, and the paper's values marked.
 6. :func:`foraging_paths`: a foraging trace: the robots' paths by state and
    the drone's path.
 
@@ -40,10 +47,14 @@ from abm.io import atomic_path  # noqa: E402
 
 __all__ = [
     "COLOURS",
+    "KIND_STYLE",
     "STATE_COLOURS",
     "collection_bars",
+    "coverage_curves",
     "foraging_paths",
     "ga_curves",
+    "sinr_series",
+    "snapshots",
     "treatment_bars",
     "paper_style",
     "save_figure",
@@ -63,6 +74,10 @@ COLOURS = {
 #: yellow, search in blue, return in red).
 STATE_COLOURS = {"departing": "#d4a017", "searching": "#1f5fa8", "returning": "#c8553d",
                  "scanning": "#6a3d9a", "at_nest": "#33a02c"}
+
+#: Marker and colour of each body of the coverage world.
+KIND_STYLE = {"base": ("s", "k"), "relay": ("^", "#1f5fa8"), "sensor": ("o", "#33a02c"),
+              "manipulator": ("D", "#c8553d"), "evader": ("X", "#6a3d9a")}
 
 #: Width of one paper column, inches.
 COLUMN_IN = 3.5
@@ -226,5 +241,107 @@ def foraging_paths(trace: pd.DataFrame, arena_m: tuple[float, float] | None = No
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.legend(frameon=False, loc="upper right", fontsize=6)
+        fig.tight_layout()
+    return fig
+
+
+def sinr_series(series: pd.DataFrame, threshold_db: float) -> Figure:
+    """SINR in dB over time of one relay's receivers, one panel with power control and
+    one without, the threshold T as a dashed line (paper Fig. sinrf).
+
+    ``series``: rows of ``power_control`` (bool), ``agent_id``, ``kind`` (sensor or
+    manipulator), ``time_s`` and ``sinr_db`` (NaN while the agent is not that
+    relay's receiver).
+    """
+    with paper_style():
+        fig, axes = plt.subplots(2, 1, figsize=(COLUMN_IN, 3.6), sharex=True)
+        for ax, pc in zip(axes, (True, False)):
+            part = series[series["power_control"] == pc]
+            for (agent, kind), grp in part.groupby(["agent_id", "kind"], sort=True):
+                grp = grp.sort_values("time_s")
+                ax.plot(grp["time_s"], grp["sinr_db"], linewidth=0.7,
+                        label=f"{kind} {agent}", color=None)
+            ax.axhline(threshold_db, color="k", linestyle="--", linewidth=0.7,
+                       label=f"T = {threshold_db:g} dB")
+            ax.set_ylabel("SINR (dB)")
+            ax.set_title("with power control" if pc else "without power control")
+            ax.legend(frameon=False, fontsize=6, ncol=2)
+        axes[-1].set_xlabel("time (s)")
+        fig.tight_layout()
+    return fig
+
+
+def coverage_curves(curves: pd.DataFrame, paper: Mapping[str, float] | None = None) -> Figure:
+    """Coverage over time per team: mean with a standard-error band, and the paper's
+    reported values as dotted lines.
+
+    ``curves``: rows of ``team``, ``time_s``, ``mean`` and ``se`` (fractions of the free
+    cells); ``paper``: team -> the paper's value (fraction).
+    """
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+        for team, grp in curves.groupby("team", sort=False):
+            grp = grp.sort_values("time_s")
+            t, m, se = grp["time_s"], grp["mean"], grp["se"].fillna(0.0)
+            colour = COLOURS.get(team, None)
+            ax.fill_between(t, 100 * (m - se), 100 * (m + se), color=colour, alpha=0.25,
+                            linewidth=0)
+            ax.plot(t, 100 * m, color=colour, label=team)
+        for team, value in (paper or {}).items():
+            ax.axhline(100 * value, color=COLOURS.get(team, "k"), linestyle=":",
+                       linewidth=0.8, label=f"paper, {team}: {100 * value:.0f} %")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("coverage (% of free cells)")
+        ax.set_ylim(0, 100)
+        ax.legend(frameon=False, fontsize=6)
+        fig.tight_layout()
+    return fig
+
+
+def snapshots(frames: pd.DataFrame, obstacles: Mapping[str, list], workspace: tuple[float, float],
+              target: tuple[float, float], fov: Mapping[str, float]) -> Figure:
+    """The coverage world at a few steps, one panel each (paper Fig. sim2).
+
+    ``frames``: trace rows (``snapshot`` label, ``step``, ``kind``, ``agent_id``,
+    ``x_m``, ``y_m``, ``heading_rad``, ``links``) of the chosen steps;
+    ``obstacles``: name -> polygon [[x, y], ...]; ``workspace``: (width, height), m;
+    ``target``: D, m; ``fov``: ``range_m``, ``min_range_m``, ``half_angle_rad`` of
+    the ground agents' fields of view.
+    """
+    from matplotlib.patches import Polygon, Wedge
+
+    labels = list(dict.fromkeys(frames["snapshot"]))
+    with paper_style():
+        fig, axes = plt.subplots(1, len(labels), figsize=(2.3 * len(labels), 2.6),
+                                 squeeze=False)
+        for ax, label in zip(axes[0], labels):
+            f = frames[frames["snapshot"] == label]
+            for poly in obstacles.values():
+                ax.add_patch(Polygon(np.asarray(poly, dtype=float), closed=True,
+                                     facecolor="0.8", edgecolor="0.4", linewidth=0.5))
+            pos = {int(a): (x, y) for a, x, y in zip(f["agent_id"], f["x_m"], f["y_m"])}
+            segments = [(pos[int(a)], pos[int(b)]) for a, links in zip(f["agent_id"], f["links"])
+                        for b in (links if links is not None else []) if int(b) in pos]
+            ax.add_collection(LineCollection(segments, colors="0.55", linewidths=0.4))
+            ground = f[f["kind"].isin(["sensor", "manipulator"])]
+            half = np.degrees(fov["half_angle_rad"])
+            for x, y, h in zip(ground["x_m"], ground["y_m"], ground["heading_rad"]):
+                ax.add_patch(Wedge((x, y), fov["range_m"], np.degrees(h) - half,
+                                   np.degrees(h) + half,
+                                   width=fov["range_m"] - fov["min_range_m"],
+                                   facecolor="#33a02c", alpha=0.15, linewidth=0))
+            for kind, (marker, colour) in KIND_STYLE.items():
+                k = f[f["kind"] == kind]
+                ax.scatter(k["x_m"], k["y_m"], marker=marker, s=10, color=colour,
+                           label=kind, zorder=3, linewidths=0)
+            ax.scatter([target[0]], [target[1]], marker="*", s=40, color="#d4a017",
+                       label="target D", zorder=3)
+            ax.set_xlim(0, workspace[0])
+            ax.set_ylim(0, workspace[1])
+            ax.set_aspect("equal")
+            ax.set_title(label)
+            ax.set_xticks([])
+            ax.set_yticks([])
+        axes[0][-1].legend(frameon=False, fontsize=5, loc="lower right")
         fig.tight_layout()
     return fig

@@ -20,6 +20,8 @@ key matches (it redraws nothing and runs nothing), so an interrupted run
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import json
 import math
 import time
@@ -79,7 +81,10 @@ def _json_safe(x):
 def _run_one(exp: Experiment, settings: Settings, out: Path, say) -> Outcome:
     from analysis.figures import save_figure
 
-    key = _json_safe(exp.key(settings))
+    # The experiment's own code is part of its key, so a changed experiment reruns; a
+    # changed model under the same configs does not (delete the output to force it).
+    code = hashlib.sha256(inspect.getsource(type(exp)).encode()).hexdigest()[:12]
+    key = _json_safe({**exp.key(settings), "code": code})
     done = _load(exp, out, key)
     if done is not None:
         say(f"  {exp.name}: reusing the finished result in {out}")

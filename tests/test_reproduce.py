@@ -35,7 +35,7 @@ def test_the_reports_numbers_are_the_parquet_files(quick_run):
     table = pd.read_parquet(out / "fig1_collection.parquet")
     for r in table.itertuples():
         row = next(line for line in report.splitlines() if f"({r.treatment})" in line)
-        assert f"ratio {r.ratio:.2f} [95 % CI {r.ci_low:.2f}, {r.ci_high:.2f}]" in row
+        assert f"ratio {r.ratio:.2f} [95 % CI {r.ratio_ci_low:.2f}, {r.ratio_ci_high:.2f}]" in row
         assert f"off {r.off_mean:.1f} ± {r.off_se:.1f} (n = {r.replicates})" in row
         runs = pd.read_parquet(out / "fig1_collection-runs.parquet")
         grp = runs[runs.treatment == r.treatment]
@@ -43,12 +43,26 @@ def test_the_reports_numbers_are_the_parquet_files(quick_run):
         assert r.replicates == QUICK_REPLICATES
     gens = pd.read_parquet(out / "fig5_ga.parquet")
     scores = pd.read_parquet(out / "fig5_ga-scores.parquet")
-    best = scores[scores.genome == "evolved best"].score
+    best = scores[(scores.genome == "evolved best") & scores.run.str.startswith("foraging")].score
     row = next(line for line in report.splitlines() if "GA evolves" in line)
     assert re.search(rf"best {best.mean():.1f} ± [0-9.]+ \(n = {len(best)}\)", row)
-    assert sorted(gens.generation.unique()) == [0, 1, 2, 3]
-    for name in ("fig1_collection.png", "fig5_ga.png"):
-        assert f"]({name})" in report
+    foraging = gens[gens.run.str.startswith("foraging")]
+    assert sorted(foraging.generation.unique()) == [0, 1, 2, 3]
+    cov = pd.read_parquet(out / "fig4_coverage-runs.parquet")
+    het = cov[cov.team == "heterogeneous"].coverage
+    row = next(line for line in report.splitlines() if "average coverage of each team" in line)
+    assert f"{100 * het.mean():.1f} ± {100 * het.sem():.1f} %" in row
+    curves = pd.read_parquet(out / "fig4_coverage.parquet")
+    last = curves[curves.team == "heterogeneous"].sort_values("time_s").iloc[-1]
+    assert last["mean"] == pytest.approx(het.mean())  # the curve ends at the final coverage
+    sinr = pd.read_parquet(out / "fig2_sinr-runs.parquet")
+    on = sinr[sinr.power_control].sinr_below_fraction
+    row = next(line for line in report.splitlines() if "power control keeps" in line)
+    assert f"{100 * on.mean():.1f} ± {100 * on.sem():.1f} % of receiver-steps" in row
+    frames = pd.read_parquet(out / "fig3_snapshots.parquet")
+    assert frames.snapshot.nunique() == 3
+    for name in ("fig1_collection", "fig2_sinr", "fig3_snapshots", "fig4_coverage", "fig5_ga"):
+        assert f"]({name}.png)" in report
     assert "git commit:" in report and "seed: 3" in report
 
 
