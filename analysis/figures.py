@@ -23,6 +23,8 @@ Figures (the reproduction's numbering, :mod:`analysis.reproduce`):
 6. :func:`foraging_paths`: a foraging trace: the robots' paths by state and
    the drone's path.
 
+For one's own traces of the coverage world, :func:`coverage_paths`.
+
 For one's own runs (``heteroswarm plot``): :func:`treatment_bars` (tags per
 hour per treatment of a ``simulate`` runs table).
 """
@@ -51,6 +53,7 @@ __all__ = [
     "STATE_COLOURS",
     "collection_bars",
     "coverage_curves",
+    "coverage_paths",
     "foraging_paths",
     "ga_curves",
     "sinr_series",
@@ -343,5 +346,38 @@ def snapshots(frames: pd.DataFrame, obstacles: Mapping[str, list], workspace: tu
             ax.set_xticks([])
             ax.set_yticks([])
         axes[0][-1].legend(frameon=False, fontsize=5, loc="lower right")
+        fig.tight_layout()
+    return fig
+
+
+def coverage_paths(trace: pd.DataFrame, workspace: tuple[float, float] | None = None,
+                   replicate: int | None = None) -> Figure:
+    """A coverage trace: each body's path in its kind's colour, its last position marked.
+
+    ``trace``: ``coverage --trace`` rows (``replicate``, ``step``, ``kind``,
+    ``agent_id``, ``x_m``, ``y_m``); one replicate (the first unless given);
+    ``workspace``: (width, height) for the axes, metres.
+    """
+    rep = trace["replicate"].min() if replicate is None else replicate
+    tr = trace[trace["replicate"] == rep]
+    with paper_style():
+        fig, ax = plt.subplots(figsize=(COLUMN_IN, COLUMN_IN))
+        for kind, (marker, colour) in KIND_STYLE.items():
+            k = tr[tr["kind"] == kind]
+            if not len(k):
+                continue
+            for _, path in k.groupby("agent_id"):
+                path = path.sort_values("step")
+                ax.plot(path["x_m"], path["y_m"], color=colour, linewidth=0.4, alpha=0.6)
+            last = k[k["step"] == k["step"].max()]
+            ax.scatter(last["x_m"], last["y_m"], marker=marker, color=colour, s=12,
+                       label=kind, zorder=3, linewidths=0)
+        if workspace is not None:
+            ax.set_xlim(0, workspace[0])
+            ax.set_ylim(0, workspace[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.legend(frameon=False, fontsize=6)
         fig.tight_layout()
     return fig

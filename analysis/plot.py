@@ -3,7 +3,8 @@
 * a GA run directory (``ga.toml`` and ``generations.parquet``): its fitness curves;
 * a ``simulate`` runs table (``.parquet`` or ``.csv``): tags per hour by treatment;
 * a foraging trace (``simulate --trace``): the robots' paths by state, the
-  drone's path; :func:`animate` turns it into a GIF (Pillow) or MP4 (ffmpeg).
+  drone's path; a coverage trace (``coverage --trace``): every body's path by
+  kind; :func:`animate` turns either into a GIF (Pillow) or MP4 (ffmpeg).
 
 Anything else is a one-line :class:`~abm.errors.ConfigError` saying what was
 expected.
@@ -26,10 +27,12 @@ KINDS = {
     "ga_run": "a GA run directory (ga.toml, generations.parquet)",
     "foraging_runs": "a simulate runs table (tags_per_hour, drone, config_hash, ...)",
     "foraging_trace": "a foraging trace (tick, agent, agent_id, x_m, y_m, state)",
+    "coverage_trace": "a coverage trace (step, kind, agent_id, x_m, y_m, mode)",
 }
 _COLUMNS = {
     "foraging_runs": {"tags_per_hour", "drone", "config_hash", "name", "layout"},
     "foraging_trace": {"replicate", "tick", "agent", "agent_id", "x_m", "y_m", "state"},
+    "coverage_trace": {"replicate", "step", "kind", "agent_id", "x_m", "y_m", "mode"},
 }
 
 
@@ -85,18 +88,20 @@ def figure_for(path: str | Path):
         if len(table) == 0:
             raise ConfigError(f"{p}: the table has no rows")
         return figures.treatment_bars(table)
+    if kind == "coverage_trace":
+        return figures.coverage_paths(table, _arena_of(p, "workspace"))
     return figures.foraging_paths(table, _arena_of(p))
 
 
-def _arena_of(path: Path) -> tuple[float, float] | None:
-    """The arena size (m) from a file's provenance, if it records the config."""
+def _arena_of(path: Path, table: str = "arena") -> tuple[float, float] | None:
+    """The arena (or workspace) size (m) from a file's provenance, if it records the config."""
     import tomllib
 
     from abm.io import read_metadata
 
     try:
         toml = read_metadata(path).get("config_toml")
-        arena = tomllib.loads(toml)["arena"] if toml else None
+        arena = tomllib.loads(toml)[table] if toml else None
         return (float(arena["width_m"]), float(arena["height_m"])) if arena else None
     except (KeyError, ValueError, tomllib.TOMLDecodeError):
         return None
@@ -114,6 +119,7 @@ def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int =
     from abm.io import atomic_path
     from analysis.figures import COLUMN_IN, STATE_COLOURS, paper_style
 
+    colours = STATE_COLOURS
     out = Path(out)
     ext = out.suffix.lower()
     if ext not in (".gif", ".mp4"):
@@ -124,14 +130,21 @@ def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int =
                           "write a .gif instead")
     if not out.parent.is_dir():
         raise ConfigError(f"--animate {out}: directory {str(out.parent)!r} does not exist")
-    if kind_of(path) != "foraging_trace":
+    kind = kind_of(path)
+    if kind not in ("foraging_trace", "coverage_trace"):
         raise ConfigError(f"--animate needs a trace; {path} is not one")
     trace = read_table(path)
     tr = trace[trace["replicate"] == trace["replicate"].min()]
+    if kind == "coverage_trace":  # one frame per step, bodies coloured by kind
+        from analysis.figures import KIND_STYLE
+
+        tr = tr.rename(columns={"step": "tick"}).assign(
+            agent=np.where(tr["kind"] == "base", "drone", "robot"), state=tr["kind"])
+        colours = {k: c for k, (_, c) in KIND_STYLE.items()}
     ticks = np.unique(tr["tick"].to_numpy())
     frames = ticks[np.linspace(0, len(ticks) - 1, min(max_frames, len(ticks))).round().astype(int)]
     by_tick = {t: g for t, g in tr[tr["tick"].isin(frames)].groupby("tick")}
-    arena = _arena_of(Path(path))
+    arena = _arena_of(Path(path), "workspace" if kind == "coverage_trace" else "arena")
     with paper_style():
         fig, ax = plt.subplots(figsize=(COLUMN_IN, COLUMN_IN))
         if arena is None:
@@ -151,7 +164,7 @@ def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int =
             g = by_tick[t]
             r = g[g["agent"] == "robot"]
             robots.set_offsets(r[["x_m", "y_m"]].to_numpy())
-            robots.set_color([STATE_COLOURS.get(s, "k") for s in r["state"].astype(str)])
+            robots.set_color([colours.get(s, "k") for s in r["state"].astype(str)])
             d = g[g["agent"] == "drone"]
             drone.set_offsets(d[["x_m", "y_m"]].to_numpy().reshape(-1, 2))
             label.set_text(f"tick {t}")

@@ -94,3 +94,26 @@ def test_malformed_or_unknown_inputs_are_one_line_exit_2(files, tmp_path, capsys
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err, (args, err)
         assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_coverage_trace_draws_every_bodys_path_and_animates(tmp_path):
+    from abm.coverage.config import load_config as load_coverage
+    from abm.coverage.simulate import simulate as coverage
+
+    cfg = load_coverage("pursuit-evasion", {"duration_s": 20.0})
+    res = coverage(cfg, replicates=1, seed=2, trace=True, progress=False)
+    from abm.io import provenance, write_table
+
+    write_table(res.trace, tmp_path / "c.parquet", provenance(cfg, 2))
+    assert kind_of(tmp_path / "c.parquet") == "coverage_trace"
+    ax = figure_for(tmp_path / "c.parquet").axes[0]
+    bodies = res.trace.groupby(["kind", "agent_id"]).ngroups
+    assert len(ax.get_lines()) == bodies
+    assert ax.get_xlim() == (0.0, 100.0)  # the workspace, from the provenance
+    from analysis.plot import animate
+
+    animate(tmp_path / "c.parquet", tmp_path / "c.gif", max_frames=20)
+    from PIL import Image
+
+    with Image.open(tmp_path / "c.gif") as im:
+        assert im.n_frames == 20
