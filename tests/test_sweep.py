@@ -308,3 +308,36 @@ def test_the_sweep_command_runs_a_sweep_and_refuses_bad_input(tmp_path, cli_env)
     bad = subprocess.run([*cmd, "--backend", "ray"], env=cli_env, cwd=tmp_path,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "backend = 'ray' is not allowed" in bad.stderr
+
+
+def test_the_coverage_world_sweeps_and_each_point_is_that_worlds_own_replicates(tmp_path):
+    """A coverage sweep's rows at a point equal what abm.coverage.simulate makes for that
+    config and seed (an independent path through the world's own replicates)."""
+    from abm.coverage.config import load_config as load_coverage
+    from abm.coverage.simulate import simulate as coverage
+
+    spec = sweep_file(tmp_path, """
+        [sweep]
+        name = "pc"
+        base = "pursuit-evasion"
+        replicates = 2
+        seed = 4
+        metrics = ["coverage"]
+        paired = "radio.power_control"
+        [set]
+        duration_s = 30.0
+        [grid]
+        "radio.power_control" = [false, true]
+    """)
+    res = run_sweep(load_sweep(spec), tmp_path / "out", jobs=1, progress=False)
+    runs = pd.read_parquet(tmp_path / "out" / "runs.parquet")
+    assert len(runs) == 4 and res is not None
+    for pc in (False, True):
+        own = coverage(load_coverage("pursuit-evasion", {"duration_s": 30.0,
+                                                         "radio.power_control": pc}),
+                       replicates=2, seed=4, progress=False).runs
+        mine = runs[runs["radio.power_control"] == pc].sort_values("replicate")
+        assert mine.coverage.tolist() == own.coverage.tolist()
+        assert set(mine.config_hash) == set(own.config_hash)
+    paired = pd.read_parquet(tmp_path / "out" / "paired.parquet")
+    assert len(paired) == 1 and paired.n.iloc[0] == 2

@@ -163,6 +163,13 @@ def run_once(config: Config, seed) -> RunOutcome:
     return run_world(build_world(config, seed))
 
 
+def run_replicate(config: Config, seed, replicate: int) -> dict:
+    """One replicate's row (:data:`RUN_COLUMNS`) from the replicate's SeedSequence
+    ``seed``: the hook a sweep calls (``analysis.sweep``); the same row as
+    :func:`simulate` makes for that replicate."""
+    return _row(config, int(as_seed_sequence(seed).entropy), replicate, run_once(config, seed))
+
+
 def warm_kernels() -> None:
     """Compile (or load from numba's cache) the kernel once in this process."""
     cfg = load_config(None, {"duration_s": 0.3, "team.sensors": 1, "team.manipulators": 1,
