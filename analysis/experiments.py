@@ -142,7 +142,7 @@ class CoverageTeams(Experiment):
         runs = tables["runs"]
         het = runs[runs.team == "heterogeneous"].sort_values("replicate").coverage.to_numpy()
         hom = runs[runs.team == "homogeneous"].sort_values("replicate").coverage.to_numpy()
-        from analysis.sweep import paired_statistics
+        from analysis.stats import paired_statistics
 
         r = paired_statistics(hom, het)
         n = len(het)

@@ -10,10 +10,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
 
 from abm.errors import ConfigError
-from analysis.sweep import load_sweep, paired_statistics, plan, run_sweep
+from analysis.sweep import load_sweep, plan, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 DRONE = ROOT / "data" / "sweeps" / "drone.toml"
@@ -188,40 +187,6 @@ def test_loky_and_dask_give_the_tables_of_one_process(small, tmp_path):
     for other in (loky, dask):
         pd.testing.assert_frame_equal(res.runs[cols].sort_values(key).reset_index(drop=True),
                                       other[cols].sort_values(key).reset_index(drop=True))
-
-
-# --------------------------------------------------------- paired statistics --
-def test_the_paired_difference_interval_is_students_t():
-    rng = np.random.default_rng(np.random.SeedSequence(1))
-    off = rng.normal(10, 2, 25)
-    on = off * 1.3 + rng.normal(0, 1, 25)
-    s = paired_statistics(off, on)
-    d = on - off
-    half = stats.t.ppf(0.975, 24) * d.std(ddof=1) / np.sqrt(25)
-    assert s["diff_ci_low"] == pytest.approx(d.mean() - half)
-    assert s["diff_ci_high"] == pytest.approx(d.mean() + half)
-    assert s["ratio"] == pytest.approx(on.mean() / off.mean())
-    assert s["wilcoxon_p"] < 1e-3
-
-
-def test_the_ratio_interval_covers_the_true_ratio_about_95_percent_of_the_time():
-    """Paired samples whose means are in ratio 2 exactly: the bootstrap CI should
-    contain 2 in about 95 % of datasets (binomial test, fixed seeds)."""
-    hits, n_sets = 0, 80
-    for k in range(n_sets):
-        rng = np.random.default_rng(np.random.SeedSequence([5, k]))
-        base = rng.gamma(4.0, 5.0, 30)  # a layout's difficulty, shared by the pair
-        off = rng.poisson(base)
-        on = rng.poisson(2.0 * base)
-        s = paired_statistics(off, on, seed=k)
-        # the sample's own true ratio is 2 in expectation: test against the population
-        hits += s["ratio_ci_low"] <= 2.0 <= s["ratio_ci_high"]
-    assert stats.binomtest(hits, n_sets, 0.95).pvalue > 1e-3 and hits >= 0.85 * n_sets
-
-
-def test_identical_samples_have_no_difference():
-    s = paired_statistics([3, 4, 5], [3, 4, 5])
-    assert s["diff"] == 0 and s["wilcoxon_p"] == 1.0 and s["ratio"] == 1.0
 
 
 # -------------------------------------------------------------- any world --
