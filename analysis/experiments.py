@@ -8,6 +8,10 @@
   spring-mass expansion, search, pursuit (paper section 3.5, Fig. sim2).
 * :class:`CoverageTeams`: coverage over time of the heterogeneous team and
   the homogeneous one (paper section 3.5: 63 % vs 22 %), and connectivity.
+* :class:`ForagingTrace`: one test-bed run with the drone: paths by state,
+  pheromone waypoints, the drone's path and reports, the tags (paper Fig. 2c).
+* :class:`DroneStudy`: where the drone doubles collection, over arena size,
+  robots, clusters, detection and search speed (``data/sweeps/drone.toml``).
 * :class:`GACurves`: the GA that evolves the robots' parameters (paper
   section 4; iAnt-Sim's GA at paper scale, ``iant2013`` on ``iant-sim``) and
   the same GA over the coverage controller's gains (ours: the paper
@@ -28,7 +32,7 @@ from scipy import stats
 from analysis.experiment import Claim, Experiment, Settings
 
 __all__ = ["EXPERIMENTS", "Collection", "CoverageSinr", "CoverageSnapshots", "CoverageTeams",
-           "GACurves"]
+           "DroneStudy", "ForagingTrace", "GACurves"]
 
 
 def _fmt(mean: float, se: float, n: int, digits: int = 1) -> str:
@@ -403,5 +407,126 @@ class GACurves(Experiment):
         return out
 
 
+class ForagingTrace(Experiment):
+    """One run of the test bed with four clusters of 8 and the drone, traced."""
+
+    name = "fig6_trace"
+    title = "A test-bed run: robots' paths by state, waypoints, the drone's path and reports"
+
+    @staticmethod
+    def config():
+        from abm.foraging.config import load_config
+
+        return load_config("testbed", {"tags.clusters": [8, 8, 8, 8], "drone.enabled": True})
+
+    def key(self, settings):
+        return {"config_hashes": [self.config().config_hash()], "seed": settings.seed}
+
+    def run(self, settings, out, say):
+        from abm.foraging.simulate import simulate
+
+        cfg = self.config()
+        say("  test bed, 4 x 8 tags, drone on, one traced run")
+        res = simulate(cfg, replicates=1, seed=settings.seed, trace=True, progress=False)
+        arena = pd.DataFrame([{"width_m": cfg["arena.width_m"], "height_m": cfg["arena.height_m"],
+                               "shape": cfg["arena.shape"]}])
+        return {"agents": res.trace, "tags": res.trace_tags, "waypoints": res.trace_waypoints,
+                "arena": arena, "runs": res.runs}
+
+    def figure(self, tables):
+        from analysis.figures import foraging_paths
+
+        a = tables["arena"].iloc[0]
+        return foraging_paths(tables["agents"], (a.width_m, a.height_m), tags=tables["tags"],
+                              waypoints=tables["waypoints"], fence=a["shape"] == "circle")
+
+    def claims(self, tables):
+        tags, w = tables["tags"], tables["waypoints"]
+        reports = w[w.source == "drone"]
+        clusters = tags[tags.cluster_size >= 2].cluster.nunique()
+        if len(reports):
+            # a report belongs to the nearest cluster centre
+            centres = tags.groupby("cluster")[["x_m", "y_m"]].mean()
+            d = np.hypot(reports.x_m.to_numpy()[:, None] - centres.x_m.to_numpy(),
+                         reports.y_m.to_numpy()[:, None] - centres.y_m.to_numpy())
+            seen = len(set(centres.index[d.argmin(axis=1)]))
+            first = float(reports.laid_s.min())
+        else:
+            seen, first = 0, float("nan")
+        return [Claim(claim="the drone's grid search reports every tag cluster as a waypoint",
+                      paper="roundel sightings recorded as virtual pheromones",
+                      ours=f"{seen} of {clusters} clusters reported, the first at {first:.0f} s "
+                           f"({len(reports)} reports in one run)",
+                      holds=bool(seen == clusters))]
+
+
+class DroneStudy(Experiment):
+    """The drone study sweep (``data/sweeps/drone.toml``): the paired on/off ratio of
+    tags per hour over the arena's size, robots, clusters, detection and search time."""
+
+    name = "fig7_drone_study"
+    title = "Where the drone doubles collection: paired on/off ratio by arena size"
+
+    @staticmethod
+    def spec(settings: Settings):
+        from abm.fields import DATA_DIR
+        from analysis.sweep import load_sweep
+
+        return load_sweep(DATA_DIR / "sweeps" / "drone.toml", quick=settings.quick)
+
+    def key(self, settings):
+        from analysis.sweep import plan
+
+        sweep = self.spec(settings)
+        points = plan(sweep)
+        return {"config_hashes": sorted({p.config.config_hash() for p in points}),
+                "seed": settings.seed, "replicates": sweep.replicates}
+
+    def run(self, settings, out, say):
+        from analysis.sweep import run_sweep
+
+        sweep = self.spec(settings)
+        where = Path(out) / "drone-study"
+        say(f"  data/sweeps/drone.toml{' (quick)' if settings.quick else ''}: "
+            f"{sweep.replicates} replicates per point, in {where}")
+        res = run_sweep(sweep, where, seed=settings.seed, jobs=settings.jobs, progress=False)
+        paired = res.paired[res.paired.metric == "tags_per_hour"]
+        return {"paired": paired.reset_index(drop=True)}
+
+    @staticmethod
+    def reference(paired: pd.DataFrame) -> pd.DataFrame:
+        """The rows at the test bed's own detection, search time and lane spacing (where
+        those are swept), so a panel varies only arena, robots and clusters."""
+        from abm.foraging.config import load_config
+
+        tb = load_config("testbed")
+        keep = pd.Series(True, index=paired.index)
+        for key in ("error.tag_detection", "search.step_s", "drone.lane_spacing_m"):
+            if key in paired.columns:
+                keep &= np.isclose(paired[key].astype(float), float(tb[key]))
+        return paired[keep]
+
+    def figure(self, tables):
+        from analysis.figures import drone_study
+
+        return drone_study(self.reference(tables["paired"]))
+
+    def claims(self, tables):
+        p = tables["paired"]
+        rows = []
+        for side, grp in p.groupby("arena.width_m"):
+            rows.append(f"{side:g} m: {int((grp.ratio >= 2).sum())} of {len(grp)} "
+                        f"(median {grp.ratio.median():.2f})")
+        small = p[np.isclose(p["arena.width_m"], p["arena.width_m"].min())]
+        return [Claim(
+            claim="the drone more than doubles collection at the test bed's scale, across "
+                  "robots, clusters, detection and search time",
+            paper="more than double (2.5 m, 2 robots, 3 replicates)",
+            ours="combinations reaching 2x by arena side: " + "; ".join(rows),
+            holds=bool((small.ratio >= 2).any()),
+            note=f"{int(p.n.iloc[0])} paired replicates per combination")]
+
+
 #: The experiments in the report's order.
-EXPERIMENTS = [Collection, CoverageSinr, CoverageSnapshots, CoverageTeams, GACurves]
+EXPERIMENTS = [Collection, CoverageSinr, CoverageSnapshots, CoverageTeams, GACurves,
+               ForagingTrace, DroneStudy]

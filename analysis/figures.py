@@ -23,6 +23,9 @@ Figures (the reproduction's numbering, :mod:`analysis.reproduce`):
 6. :func:`foraging_paths`: a foraging trace: the robots' paths by state and
    the drone's path.
 
+7. :func:`drone_study`: the drone's paired on/off ratio by arena size, robots
+   and clusters, with the paper's 2 marked.
+
 For one's own traces of the coverage world, :func:`coverage_paths`.
 
 For one's own runs (``heteroswarm plot``): :func:`treatment_bars` (tags per
@@ -54,6 +57,7 @@ __all__ = [
     "collection_bars",
     "coverage_curves",
     "coverage_paths",
+    "drone_study",
     "foraging_paths",
     "ga_curves",
     "sinr_series",
@@ -205,18 +209,29 @@ def treatment_bars(runs: pd.DataFrame) -> Figure:
 
 
 def foraging_paths(trace: pd.DataFrame, arena_m: tuple[float, float] | None = None,
-                   replicate: int | None = None) -> Figure:
-    """A foraging trace: each robot's path coloured by state, the drone's path dashed.
+                   replicate: int | None = None, tags: pd.DataFrame | None = None,
+                   waypoints: pd.DataFrame | None = None, fence: bool = False) -> Figure:
+    """A foraging trace: each robot's path coloured by state, the drone's path dashed,
+    and (when given) the tags and the pheromone waypoints.
 
     ``trace``: ``simulate --trace`` rows (``replicate``, ``tick``, ``agent``,
     ``agent_id``, ``x_m``, ``y_m``, ``state``); one replicate is drawn (the
-    first, unless ``replicate`` is given). ``arena_m``: (width, height) for the
-    axes, metres.
+    first, unless ``replicate`` is given). ``arena_m``: (width, height), metres;
+    ``fence``: draw the circular fence inscribed in it. ``tags``: the trace's tag
+    table (collected tags filled, the rest hollow); ``waypoints``: its waypoint
+    table (robots' pheromones sized by their weight at the end of the run, hollow
+    once dropped; the drone's reports as stars).
     """
+    from matplotlib.patches import Circle
+
     rep = trace["replicate"].min() if replicate is None else replicate
     tr = trace[trace["replicate"] == rep]
+    end_s = float(tr["time_s"].max()) if "time_s" in tr else None
     with paper_style():
-        fig, ax = plt.subplots(figsize=(COLUMN_IN, COLUMN_IN))
+        fig, ax = plt.subplots(figsize=(1.6 * COLUMN_IN, COLUMN_IN))
+        if fence and arena_m is not None:
+            ax.add_patch(Circle((arena_m[0] / 2, arena_m[1] / 2), min(arena_m) / 2,
+                                fill=False, edgecolor="0.6", linewidth=0.6, linestyle=":"))
         drone = tr[tr["agent"] == "drone"].sort_values("tick")
         if len(drone):
             ax.plot(drone["x_m"], drone["y_m"], "--", color="0.55", linewidth=0.6,
@@ -235,6 +250,31 @@ def foraging_paths(trace: pd.DataFrame, arena_m: tuple[float, float] | None = No
         for name, colour in STATE_COLOURS.items():
             if (robots["state"].astype(str) == name).any():
                 ax.plot([], [], color=colour, label=name)
+        if tags is not None:
+            t = tags[tags["replicate"] == rep]
+            got = t["collected_s"].notna()
+            ax.scatter(t.loc[got, "x_m"], t.loc[got, "y_m"], s=6, marker="s", color="k",
+                       linewidths=0, label="tag (collected)", zorder=2)
+            ax.scatter(t.loc[~got, "x_m"], t.loc[~got, "y_m"], s=6, marker="s",
+                       facecolors="none", edgecolors="k", linewidths=0.5,
+                       label="tag (left)", zorder=2)
+        if waypoints is not None:
+            w = waypoints[waypoints["replicate"] == rep]
+            mine = w[w["source"] == "robot"]
+            if len(mine):
+                age = (end_s if end_s is not None else mine["laid_s"].max()) - mine["laid_s"]
+                left = mine["weight"] * 0.5 ** (age / mine["half_life_s"])
+                dropped = mine["removed_s"].notna()
+                ax.scatter(mine["x_m"], mine["y_m"], s=10 + 40 * left.where(~dropped, 0.0),
+                           facecolors=np.where(dropped, "none", "#d4a017"),
+                           edgecolors="#d4a017", linewidths=0.6, zorder=4,
+                           label="robot pheromone (size: weight left)")
+            reports = w[w["source"] == "drone"]
+            if len(reports):
+                # the server lays one per roundel message: many at a place, drawn faint
+                ax.scatter(reports["x_m"], reports["y_m"], s=14, marker="*", color="#1f5fa8",
+                           alpha=0.25, linewidths=0, zorder=5,
+                           label=f"drone report ({len(reports)})")
         if arena_m is not None:
             ax.set_xlim(0, arena_m[0])
             ax.set_ylim(0, arena_m[1])
@@ -243,7 +283,7 @@ def foraging_paths(trace: pd.DataFrame, arena_m: tuple[float, float] | None = No
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        ax.legend(frameon=False, loc="upper right", fontsize=6)
+        ax.legend(frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=6)
         fig.tight_layout()
     return fig
 
@@ -379,5 +419,51 @@ def coverage_paths(trace: pd.DataFrame, workspace: tuple[float, float] | None = 
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.legend(frameon=False, fontsize=6)
+        fig.tight_layout()
+    return fig
+
+
+def drone_study(paired: pd.DataFrame, threshold: float = 2.0) -> Figure:
+    """The drone's on/off ratio of tags per hour (95 % CI whiskers) against the arena's
+    side, one panel per cluster layout, one line per number of robots, the paper's
+    ``threshold`` (2: "more than double") dashed.
+
+    ``paired``: the sweep's paired rows (``arena.width_m``, ``robots.count``,
+    ``tags.clusters``, ``ratio``, ``ratio_ci_low``, ``ratio_ci_high``), one per
+    combination shown.
+    """
+    layouts = list(dict.fromkeys(paired["tags.clusters"].astype(str)))
+    with paper_style():
+        fig, axes = plt.subplots(1, len(layouts), figsize=(2.3 * len(layouts), 2.4),
+                                 sharey=True, squeeze=False)
+        cmap = plt.get_cmap("viridis")
+        robots = sorted(paired["robots.count"].unique())
+        for ax, layout in zip(axes[0], layouts):
+            part = paired[paired["tags.clusters"].astype(str) == layout]
+            for k, n in enumerate(robots):
+                g = part[part["robots.count"] == n].sort_values("arena.width_m")
+                if not len(g):
+                    continue
+                r = g["ratio"].to_numpy()
+                err = np.vstack([r - g["ratio_ci_low"].to_numpy(), g["ratio_ci_high"].to_numpy() - r])
+                # a BCa interval can, rarely, leave the estimate out: no negative whisker
+                ax.errorbar(g["arena.width_m"], r, yerr=np.clip(np.nan_to_num(err), 0, None),
+                            marker="o",
+                            markersize=2.5, capsize=2, linewidth=0.8,
+                            color=cmap(k / max(len(robots) - 1, 1)),
+                            label=f"{n} robot{'s' if n != 1 else ''}")
+            ax.axhline(threshold, color="k", linestyle="--", linewidth=0.7)
+            ax.axhline(1.0, color="0.6", linewidth=0.5)
+            ax.set_xscale("log", base=2)
+            sides = sorted(part["arena.width_m"].unique())
+            ax.set_xticks(sides, [f"{s:g}" for s in sides])
+            n_tags = layout.split(",")
+            ax.set_title(f"{len(n_tags)} x {n_tags[0]} tags")
+            ax.set_xlabel("arena side (m)")
+        axes[0][0].set_ylabel("tags/h, drone on / off")
+        # a ratio whose 'off' mean is near 0 has an unbounded interval: clip the view
+        top = float(np.nanmax(paired["ratio"])) if len(paired) else threshold
+        axes[0][0].set_ylim(0, max(1.5 * threshold, min(3 * threshold, 1.3 * top)))
+        axes[0][-1].legend(frameon=False, fontsize=6)
         fig.tight_layout()
     return fig

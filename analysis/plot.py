@@ -90,7 +90,13 @@ def figure_for(path: str | Path):
         return figures.treatment_bars(table)
     if kind == "coverage_trace":
         return figures.coverage_paths(table, _arena_of(p, "workspace"))
-    return figures.foraging_paths(table, _arena_of(p))
+    from abm.foraging.simulate import trace_paths
+
+    siblings = {name: read_table(q) if q.is_file() else None
+                for name, q in trace_paths(p).items() if name != "agents"}
+    return figures.foraging_paths(table, _arena_of(p), tags=siblings.get("tags"),
+                                  waypoints=siblings.get("waypoints"),
+                                  fence=_shape_of(p) == "circle")
 
 
 def _arena_of(path: Path, table: str = "arena") -> tuple[float, float] | None:
@@ -103,6 +109,19 @@ def _arena_of(path: Path, table: str = "arena") -> tuple[float, float] | None:
         toml = read_metadata(path).get("config_toml")
         arena = tomllib.loads(toml)[table] if toml else None
         return (float(arena["width_m"]), float(arena["height_m"])) if arena else None
+    except (KeyError, ValueError, tomllib.TOMLDecodeError):
+        return None
+
+
+def _shape_of(path: Path) -> str | None:
+    """The foraging arena's shape from a file's provenance, if it records the config."""
+    import tomllib
+
+    from abm.io import read_metadata
+
+    try:
+        toml = read_metadata(path).get("config_toml")
+        return tomllib.loads(toml)["arena"].get("shape") if toml else None
     except (KeyError, ValueError, tomllib.TOMLDecodeError):
         return None
 

@@ -88,6 +88,8 @@ def _run_one(exp: Experiment, settings: Settings, out: Path, say) -> Outcome:
     done = _load(exp, out, key)
     if done is not None:
         say(f"  {exp.name}: reusing the finished result in {out}")
+        # figures are drawn again from the stored tables: cheap, and current
+        done.figures = save_figure(exp.figure(done.tables), out / exp.name)
         return done
     t0 = time.perf_counter()
     tables = exp.run(settings, out, say)

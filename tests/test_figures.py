@@ -120,3 +120,55 @@ def test_every_snapshot_draws_every_body_the_trace_holds():
         assert len(links.get_segments()) == sum(len(v) for v in f.links)
         wedges = [p for p in ax.patches if isinstance(p, Wedge)]
         assert len(wedges) == 2 and wedges[0].r == 6.0
+
+
+def test_the_drone_study_plots_each_combinations_ratio_with_its_interval():
+    from analysis.figures import drone_study
+
+    rows = []
+    for layout in ("32", "8,8,8,8"):
+        for n in (2, 8):
+            for side, r in ((2.5, 1.1), (10.0, 2.6)):
+                rows.append({"tags.clusters": layout, "robots.count": n, "arena.width_m": side,
+                             "ratio": r + 0.1 * n, "ratio_ci_low": r, "ratio_ci_high": r + 1.0})
+    paired = pd.DataFrame(rows)
+    fig = drone_study(paired)
+    assert [ax.get_title() for ax in fig.axes] == ["1 x 32 tags", "4 x 8 tags"]
+    ax = fig.axes[0]
+    bars = {c.get_label(): c for c in ax.containers}
+    assert list(bars["2 robots"].lines[0].get_ydata()) == pytest.approx([1.3, 2.8])
+    assert list(bars["8 robots"].lines[0].get_xdata()) == [2.5, 10.0]
+    assert list(np.array(bars["2 robots"].lines[2][0].get_segments())[:, :, 1].ravel()) == \
+        pytest.approx([1.1, 2.1, 2.6, 3.6])  # whiskers from ratio_ci_low to ratio_ci_high
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert dashed and list(dashed[0].get_ydata()) == [2.0, 2.0]
+
+
+def test_a_foraging_trace_shows_its_tags_and_waypoints():
+    from analysis.figures import foraging_paths
+
+    trace = pd.DataFrame({"replicate": 0, "tick": [0, 1, 0, 1], "time_s": [0.5, 1.0, 0.5, 1.0],
+                          "agent": ["robot", "robot", "drone", "drone"], "agent_id": 0,
+                          "x_m": [1.0, 1.1, 0.2, 0.4], "y_m": [1.0, 1.0, 0.2, 0.2],
+                          "state": ["departing", "searching", "flying", "flying"]})
+    tags = pd.DataFrame({"replicate": 0, "tag": [0, 1, 2], "x_m": [0.5, 0.6, 2.0],
+                         "y_m": [0.5, 0.5, 2.0], "cluster": [0, 0, 1], "cluster_size": [2, 2, 1],
+                         "picked_s": [1.0, np.nan, np.nan], "collected_s": [2.0, np.nan, np.nan],
+                         "robot": [0, -1, -1]})
+    waypoints = pd.DataFrame({"replicate": 0, "waypoint": [0, 1, 2], "source": ["robot", "robot", "drone"],
+                              "x_m": [0.5, 0.6, 0.55], "y_m": [0.5, 0.5, 0.5], "laid_s": [0.0, 0.0, 0.5],
+                              "weight": [1.0, 1.0, 1.0], "half_life_s": [1.0, 1.0, np.inf],
+                              "removed_s": [np.nan, 0.8, np.nan]})
+    ax = foraging_paths(trace, (2.5, 2.5), tags=tags, waypoints=waypoints, fence=True).axes[0]
+    from matplotlib.collections import PathCollection
+
+    sc = {c.get_label(): c for c in ax.collections if isinstance(c, PathCollection)}
+    assert len(sc["tag (collected)"].get_offsets()) == 1 and len(sc["tag (left)"].get_offsets()) == 2
+    pher = sc["robot pheromone (size: weight left)"]
+    # at the run's end (1 s) the first has half its weight left; the dropped one none
+    assert list(pher.get_sizes()) == pytest.approx([10 + 40 * 0.5, 10])
+    assert len(sc["drone report (1)"].get_offsets()) == 1
+    from matplotlib.patches import Circle
+
+    fence = [p for p in ax.patches if isinstance(p, Circle)][0]
+    assert fence.radius == 1.25 and tuple(fence.center) == (1.25, 1.25)

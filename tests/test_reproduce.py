@@ -68,10 +68,15 @@ def test_the_reports_numbers_are_the_parquet_files(quick_run):
 
 def test_a_rerun_reuses_finished_experiments_and_another_seed_does_not(quick_run, tmp_path):
     out, _ = quick_run
-    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.suffix != ".md"}
+
+    def data():  # what a rerun must not touch: the tables and the keys (figures are redrawn)
+        return {p.name: p.stat().st_mtime_ns for p in out.iterdir()
+                if p.suffix in (".parquet", ".json")}
+
+    before = data()
     again = reproduce(out, QUICK, say=lambda s: None, progress=False)
     assert all(o.reused for o in again.outcomes.values())
-    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir() if p.suffix != ".md"} == before
+    assert data() == before
     other = reproduce(tmp_path, Settings(quick=True, seed=4, jobs=1), say=lambda s: None,
                       progress=False, only=["fig1_collection"])
     assert not other.outcomes["fig1_collection"].reused
