@@ -1,7 +1,9 @@
 """heteroswarm's agent-based models: the worlds and what they share.
 
 Worlds, each in its own package: :mod:`abm.foraging` (the iAnt arena with
-its drone, paper section 4). Shared by every world, one concern per module:
+its drone, paper section 4) and :mod:`abm.coverage` (relays, mobile sensors
+and manipulators kept connected, paper section 3); :mod:`abm.worlds` loads a
+config of either. Shared by every world, one concern per module:
 :mod:`abm.rng` (the portable PCG32 generator of kernels, reference and
 firmware), :mod:`abm.seeding` (SeedSequence normalisation and children),
 :mod:`abm.fields` (validated config fields, TOML, ``--set``),
