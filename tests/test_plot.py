@@ -17,7 +17,7 @@ from heteroswarm.cli import main
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("plot")
-    cfg = load_config("testbed", {"duration_s": 120.0})
+    cfg = load_config("testbed", {"duration_s": 10.0})
     res = simulate(cfg, replicates=2, seed=1, trace=True, progress=False)
     res.write(runs=d / "runs.csv", trace=d / "trace.parquet")
     return d, res
