@@ -165,7 +165,7 @@ def test_every_field_is_in_the_readme_with_its_default_and_range(field):
 
 
 def test_every_gain_and_output_column_is_in_the_readme():
-    for g in GAINS.gains:
+    for g in GAINS.params:
         assert f"| `{g.name}` | {g.meaning} |" in README, g.name
     for name, meaning in {**RUN_COLUMNS, **TRACE_COLUMNS}.items():
         assert f"| `{name}` | {meaning} |" in README, name

@@ -18,10 +18,10 @@ REQUIRED = ("relay_spring", "relay_damping", "target_attraction", "follower_gain
 def test_the_schema_holds_the_genes_the_ga_needs_with_defaults_inside_bounds():
     assert set(REQUIRED) <= set(GAINS.names)
     assert len(set(GAINS.names)) == GAINS.size
-    for g in GAINS.gains:
+    for g in GAINS.params:
         assert g.low <= g.default <= g.high, g.name
         assert g.unit and g.meaning
-    assert np.array_equal(GAINS.defaults(), [g.default for g in GAINS.gains])
+    assert np.array_equal(GAINS.defaults(), [g.default for g in GAINS.params])
 
 
 def test_index_constants_name_their_gains():

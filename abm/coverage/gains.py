@@ -14,117 +14,36 @@ Physical limits (ranges, speeds, P_max) are config fields, not gains.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from abm.errors import ConfigError
+from abm import schema
 
 __all__ = ["GAINS", "Gain", "GainSchema"]
 
 
-@dataclass(frozen=True)
-class Gain:
-    """One evolvable controller gain with closed bounds [low, high].
-
-    ``init`` is how a random genome draws it: ``("uniform", a, b)`` or
-    ``("loguniform", a, b)`` (clipped to the bounds).
-    """
-
-    name: str
-    meaning: str
-    unit: str
-    low: float
-    high: float
-    default: float
-    init: tuple
-
-    def check(self, value, where: str = "") -> float:
-        """``value`` as a float, or a ConfigError naming the gain and its range."""
-        label = f"{where}{self.name}"
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise ConfigError(f"{label} must be a number in [{self.low:g}, {self.high:g}] "
-                              f"({self.unit}), got {value!r}")
-        v = float(value)
-        if not math.isfinite(v) or v < self.low or v > self.high:
-            raise ConfigError(f"{label} = {v!r} is out of bounds; allowed range "
-                              f"[{self.low:g}, {self.high:g}] ({self.unit})")
-        return v
+#: One gain: the schema's number with its name, meaning, unit, bounds, default and init.
+Gain = schema.Param
 
 
 @dataclass(frozen=True)
-class GainSchema:
-    """The ordered gains of the coverage controllers."""
+class GainSchema(schema.ParamSchema):
+    """The ordered gains of the coverage controllers (the vector methods of
+    :class:`abm.schema.ParamSchema`)."""
 
-    gains: tuple[Gain, ...]
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """The gain names, in schema (vector) order."""
-        return tuple(g.name for g in self.gains)
-
-    @property
-    def size(self) -> int:
-        """How many gains."""
-        return len(self.gains)
-
-    def index(self, name: str) -> int:
-        """Position of a gain in the vector."""
-        return self.names.index(name)
-
-    @property
-    def lows(self) -> np.ndarray:
-        """Lower bounds, schema order."""
-        return np.array([g.low for g in self.gains], dtype=np.float64)
-
-    @property
-    def highs(self) -> np.ndarray:
-        """Upper bounds, schema order."""
-        return np.array([g.high for g in self.gains], dtype=np.float64)
-
-    def defaults(self) -> np.ndarray:
-        """The default gain vector (float64, schema order)."""
-        return np.array([g.default for g in self.gains], dtype=np.float64)
+    params: tuple[Gain, ...]
+    member: str = "gain"
 
     def vector(self, values: Mapping[str, float] | None = None, where: str = "gains.",
                base: np.ndarray | None = None) -> np.ndarray:
         """``base`` (default: the defaults) overridden by ``values`` (name -> value), validated."""
-        out = self.defaults() if base is None else np.array(base, dtype=np.float64)
-        for key, val in (values or {}).items():
-            if key not in self.names:
-                raise ConfigError(f"unknown gain {where}{key}; known: {', '.join(self.names)}")
-            i = self.index(key)
-            out[i] = self.gains[i].check(val, where)
-        return out
+        return super().vector(values, where, base)
 
     def validate_vector(self, vec, where: str = "gains.") -> np.ndarray:
         """Check a full vector (schema order): length, finiteness and bounds."""
-        arr = np.asarray(vec, dtype=np.float64)
-        if arr.shape != (self.size,):
-            raise ConfigError(f"gains: expected {self.size} values ({', '.join(self.names)}), "
-                              f"got {arr.size}")
-        for g, v in zip(self.gains, arr):
-            g.check(float(v), where)
-        return arr
-
-    def as_dict(self, vec) -> dict[str, float]:
-        """{name: value} of a gain vector."""
-        return {n: float(v) for n, v in zip(self.names, np.asarray(vec, dtype=np.float64))}
-
-    def random(self, rng: np.random.Generator) -> np.ndarray:
-        """A random genome drawn from each gain's ``init`` distribution."""
-        out = np.empty(self.size)
-        for i, g in enumerate(self.gains):
-            kind, a, b = g.init
-            if kind == "uniform":
-                out[i] = rng.uniform(a, b)
-            elif kind == "loguniform":
-                out[i] = math.exp(rng.uniform(math.log(a), math.log(b)))
-            else:  # pragma: no cover - the schema is static
-                raise ValueError(kind)
-        return np.clip(out, self.lows, self.highs)
+        return super().validate_vector(vec, where)
 
 
 GAINS = GainSchema((

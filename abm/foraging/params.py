@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from abm import schema
 from abm.errors import ConfigError
 
 __all__ = [
@@ -45,8 +46,8 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Param:
-    """One evolvable controller parameter.
+class Param(schema.Param):
+    """One evolvable controller parameter (:class:`abm.schema.Param`), with its time base.
 
     ``low``/``high`` are the closed bounds every genome is kept inside;
     ``init`` is how a random genome draws it: ``("uniform", a, b)`` or
@@ -58,36 +59,14 @@ class Param:
     ``"hazard"`` (``1 - (1 - p)^f``) or ``"rate"`` (``lambda f``).
     """
 
-    name: str
-    meaning: str
-    unit: str
-    low: float
-    high: float
-    default: float
-    init: tuple
     clock: str | None = None
     scale: str = "hazard"
 
-    def check(self, value: float, where: str = "") -> float:
-        """Return ``value`` as a float, or raise ConfigError naming the range."""
-        label = f"{where}{self.name}"
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise ConfigError(
-                f"{label} must be a number in [{self.low:g}, {self.high:g}] ({self.unit}), "
-                f"got {value!r}"
-            )
-        v = float(value)
-        if not math.isfinite(v) or v < self.low or v > self.high:
-            raise ConfigError(
-                f"{label} = {v!r} is out of bounds; allowed range [{self.low:g}, {self.high:g}] "
-                f"({self.unit})"
-            )
-        return v
-
 
 @dataclass(frozen=True)
-class RuleSet:
-    """A controller: its id (as the kernel sees it), name and ordered parameters."""
+class RuleSet(schema.ParamSchema):
+    """A controller: its id (as the kernel sees it), name and ordered parameters
+    (the vector methods of :class:`abm.schema.ParamSchema`)."""
 
     id: int
     name: str
@@ -97,71 +76,12 @@ class RuleSet:
     default_tick_s: float = 0.5
 
     @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self.params)
+    def scope(self) -> str:
+        return f" for controller {self.name}"
 
     @property
-    def size(self) -> int:
-        return len(self.params)
-
-    def index(self, name: str) -> int:
-        return self.names.index(name)
-
-    @property
-    def lows(self) -> np.ndarray:
-        return np.array([p.low for p in self.params], dtype=np.float64)
-
-    @property
-    def highs(self) -> np.ndarray:
-        return np.array([p.high for p in self.params], dtype=np.float64)
-
-    def defaults(self) -> np.ndarray:
-        """The default parameter vector (float64, schema order)."""
-        return np.array([p.default for p in self.params], dtype=np.float64)
-
-    def vector(self, values: Mapping[str, float] | None = None, where: str = "") -> np.ndarray:
-        """Defaults overridden by ``values`` (name -> value), validated.
-
-        Unknown names and out-of-bounds values raise ConfigError.
-        """
-        out = self.defaults()
-        for key, val in (values or {}).items():
-            if key not in self.names:
-                raise ConfigError(
-                    f"unknown parameter {where}{key} for controller {self.name}; "
-                    f"known: {', '.join(self.names)}"
-                )
-            i = self.index(key)
-            out[i] = self.params[i].check(val, where)
-        return out
-
-    def validate_vector(self, vec, where: str = "") -> np.ndarray:
-        """Check a full vector (schema order): length, finiteness and bounds."""
-        arr = np.asarray(vec, dtype=np.float64)
-        if arr.shape != (self.size,):
-            raise ConfigError(
-                f"{where or 'parameters'}: expected {self.size} values for {self.name} "
-                f"({', '.join(self.names)}), got {arr.size}"
-            )
-        for p, v in zip(self.params, arr):
-            p.check(float(v), where)
-        return arr
-
-    def as_dict(self, vec) -> dict[str, float]:
-        return {n: float(v) for n, v in zip(self.names, np.asarray(vec, dtype=np.float64))}
-
-    def random(self, rng: np.random.Generator) -> np.ndarray:
-        """A random genome drawn from each parameter's ``init`` distribution."""
-        out = np.empty(self.size)
-        for i, p in enumerate(self.params):
-            kind = p.init[0]
-            if kind == "uniform":
-                out[i] = rng.uniform(p.init[1], p.init[2])
-            elif kind == "exponential":
-                out[i] = rng.exponential(1.0 / p.init[1])
-            else:  # pragma: no cover - schema is static
-                raise ValueError(kind)
-        return np.clip(out, self.lows, self.highs)
+    def owner(self) -> str:
+        return f" for {self.name}"
 
 
 _TWO_PI = 2.0 * math.pi
