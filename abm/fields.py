@@ -31,13 +31,17 @@ from abm.errors import ConfigError
 __all__ = [
     "DATA_DIR",
     "DEFAULT_WORLD",
+    "LABELS",
     "Field",
     "Schema",
+    "config_hash",
+    "content_hash",
     "dump_toml",
     "find_config",
     "parse_overrides",
     "preset_names",
     "read_toml",
+    "read_world_config",
     "set_nested",
     "world_of",
 ]
@@ -233,6 +237,18 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
 
 
+def read_world_config(preset_or_path: str | Path | None, world: str) -> tuple[dict, str]:
+    """(the raw TOML, its source) of a preset or file that must describe ``world``;
+    ``None`` is the world's defaults (an empty config)."""
+    if preset_or_path is None:
+        return {}, "<defaults>"
+    path = find_config(preset_or_path)
+    raw = read_toml(path)
+    if world_of(raw) != world:
+        raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a {world} world")
+    return raw, str(path)
+
+
 def world_of(raw: Mapping[str, Any]) -> str:
     """The world a raw config names (``DEFAULT_WORLD`` if it names none)."""
     w = raw.get("world", DEFAULT_WORLD)
@@ -292,6 +308,15 @@ def content_hash(doc: Mapping[str, Any]) -> str:
 
     blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), default=float)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+#: Top-level keys that label a config without changing its results (not hashed).
+LABELS = ("name", "world")
+
+
+def config_hash(doc: Mapping[str, Any]) -> str:
+    """:func:`content_hash` of a config's nested dict without its :data:`LABELS`."""
+    return content_hash({k: v for k, v in doc.items() if k not in LABELS})
 
 
 # ------------------------------------------------------------ TOML output --

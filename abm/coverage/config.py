@@ -31,12 +31,11 @@ from abm.fields import (
     Field,
     Schema,
     as_overrides,
-    content_hash,
+    config_hash,
     dump_toml,
-    find_config,
     nested,
     read_toml,
-    world_of,
+    read_world_config,
 )
 
 WORLD = "coverage"
@@ -237,10 +236,7 @@ class Config:
     def config_hash(self) -> str:
         """12 hex digits of SHA-256 over everything that changes results (not ``name``
         or ``world``)."""
-        d = self.to_dict()
-        d.pop("name", None)
-        d.pop("world", None)
-        return content_hash(d)
+        return config_hash(self.to_dict())
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> "Config":
         """A new validated config with dotted-key overrides applied."""
@@ -301,15 +297,7 @@ def load_config(
     ``best.json`` may also carry the evolved team make-up (``team``: relays,
     sensors, manipulators), which then replaces the file's.
     """
-    if preset_or_path is None:
-        raw: dict[str, Any] = {}
-        source = "<defaults>"
-    else:
-        path = find_config(preset_or_path)
-        raw = read_toml(path)
-        source = str(path)
-        if world_of(raw) != WORLD:
-            raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a {WORLD} world")
+    raw, source = read_world_config(preset_or_path, WORLD)
     overrides = as_overrides(overrides)
     if params_file is not None:
         gains, team = read_params_file(params_file)

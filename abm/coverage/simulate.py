@@ -368,26 +368,11 @@ def simulate(config: Config, replicates: int = 10, seed=0, jobs: int = 1,
     (-1 for all cores); ``trace``: also record every agent per step;
     ``progress``: a tqdm bar on stderr (None: only on a terminal).
     """
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+    from abm.replicates import run_replicates
 
-    if replicates < 1:
-        raise ValueError(f"replicates must be at least 1, got {replicates}")
-    root = as_seed_sequence(seed)
     warm_kernels()
-    bar = tqdm(total=replicates, desc=f"coverage {config['name']}", unit="run",
-               disable=None if progress is None else not progress, leave=False)
-    results = []
-    if jobs == 1:
-        for i in range(replicates):
-            results.append(_replicate(config, root, i, trace))
-            bar.update()
-    else:
-        par = Parallel(n_jobs=jobs, backend="loky", return_as="generator")
-        for res in par(delayed(_replicate)(config, root, i, trace) for i in range(replicates)):
-            results.append(res)
-            bar.update()
-    bar.close()
+    root, results = run_replicates(_replicate, config, replicates, seed, jobs, trace, progress,
+                                   desc=f"coverage {config['name']}")
     runs = pd.DataFrame([r[0] for r in results], columns=list(RUN_COLUMNS))
     tr = pd.concat([r[1] for r in results], ignore_index=True) if trace else None
     return SimulationResult(runs=runs, trace=tr, config=config, seed=int(root.entropy))

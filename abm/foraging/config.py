@@ -27,12 +27,11 @@ from abm.fields import (
     Field,
     Schema,
     as_overrides,
-    content_hash,
+    config_hash,
     dump_toml,
-    find_config,
     nested,
     read_toml,
-    world_of,
+    read_world_config,
 )
 from abm.foraging.params import RULE_SETS, RuleSet, convert, convert_vector, rule_set
 
@@ -210,10 +209,7 @@ class Config:
     def config_hash(self) -> str:
         """12 hex digits of SHA-256 over everything that changes results (not
         ``name`` or ``world``)."""
-        d = self.to_dict()
-        d.pop("name", None)
-        d.pop("world", None)
-        return content_hash(d)
+        return config_hash(self.to_dict())
 
     def with_overrides(self, overrides: Mapping[str, Any] | Iterable[str]) -> "Config":
         """A new validated config with dotted-key overrides applied (a mapping, or
@@ -353,16 +349,7 @@ def load_config(
                                   "its config.toml to use the starting parameters")
             params_file = run
         preset_or_path = run / "config.toml"
-    if preset_or_path is None:
-        raw: dict[str, Any] = {}
-        source = "<defaults>"
-    else:
-        path = find_config(preset_or_path)
-        raw = read_toml(path)
-        source = str(path)
-        if world_of(raw) != WORLD:
-            raise ConfigError(f"{path} describes the {world_of(raw)!r} world, not a "
-                              f"{WORLD} world")
+    raw, source = read_world_config(preset_or_path, WORLD)
     overrides = as_overrides(overrides)
     table = SCHEMA.table(raw, "parameters")
     sources = {name: source for name in table}
