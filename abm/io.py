@@ -176,6 +176,15 @@ def check_table_path(path: str | Path, option: str = "out") -> Path:
     return p
 
 
+def _cell(x) -> str:
+    """One list item of a CSV cell: integers as integers, floats to round-trip."""
+    import numpy as np
+
+    if isinstance(x, (int, np.integer)) and not isinstance(x, bool):
+        return str(int(x))
+    return repr(float(x))
+
+
 def write_table(df, path: str | Path, meta: dict | None = None) -> None:
     """Write a DataFrame atomically as Parquet or CSV, chosen by the suffix.
 
@@ -183,12 +192,14 @@ def write_table(df, path: str | Path, meta: dict | None = None) -> None:
     ``# heteroswarm: {json}`` (``pandas.read_csv(path, comment="#")`` skips it)
     and writes list columns as ``;``-separated values.
     """
+    import numpy as np
+
     p = Path(path)
     if p.suffix.lower() == ".csv":
         out = df.copy()
         for col in out.columns:
-            if out[col].map(lambda v: isinstance(v, (list, tuple))).any():
-                out[col] = out[col].map(lambda v: ";".join(repr(float(x)) for x in v))
+            if out[col].map(lambda v: isinstance(v, (list, tuple, np.ndarray))).any():
+                out[col] = out[col].map(lambda v: ";".join(_cell(x) for x in v))
         head = "" if meta is None else f"# heteroswarm: {json.dumps(meta)}\n"
         atomic_write_text(p, head + out.to_csv(index=False, lineterminator="\n"))
     else:

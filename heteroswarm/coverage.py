@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
 
-from abm.errors import ConfigError
-from heteroswarm.args import add_world_args, jobs, positive_int, seed
+from heteroswarm.args import add_world_args, jobs, json_line, positive_int, seed
 
 
 def register(sub) -> argparse.ArgumentParser:
@@ -26,8 +23,9 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
     p.add_argument("--jobs", type=jobs, default=1, metavar="J",
                    help="worker processes, -1 for all cores (default 1)")
-    p.add_argument("--out", metavar="FILE.parquet", help="write one row per replicate")
-    p.add_argument("--trace", metavar="FILE.parquet",
+    p.add_argument("--out", metavar="FILE.parquet|FILE.csv",
+                   help="write one row per replicate (Parquet or CSV, by the name)")
+    p.add_argument("--trace", metavar="FILE.parquet|FILE.csv",
                    help="write every agent's position, heading, mode, relay, SINR and links per step")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -40,26 +38,25 @@ def run(args) -> int:
     """Run the subcommand; print the summary; write --out and --trace."""
     from abm.coverage.config import load_config
     from abm.coverage.simulate import simulate
-    from abm.io import provenance, write_parquet
+    from abm.io import check_table_path, provenance, write_table
 
     cfg = load_config(args.config, args.overrides, args.params)
     for opt in ("out", "trace"):
-        path = getattr(args, opt)
-        if path is not None and Path(path).is_dir():
-            raise ConfigError(f"--{opt} {path} is a directory; give a file name")
+        if getattr(args, opt) is not None:
+            check_table_path(getattr(args, opt), opt)
     result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
                       trace=args.trace is not None, progress=args.progress)
     meta = provenance(cfg, result.seed)
     if args.out:
-        write_parquet(result.runs, args.out, meta)
+        write_table(result.runs, args.out, meta)
     if args.trace:
-        write_parquet(result.trace, args.trace, meta)
+        write_table(result.trace, args.trace, meta)
     summary = result.summary()
     if args.json:
-        print(json.dumps({"config": cfg["name"], "config_hash": cfg.config_hash(),
-                          "team": cfg["team.kind"], "power_control": cfg["radio.power_control"],
-                          "seed": result.seed, **summary, "out": args.out,
-                          "trace": args.trace}))
+        print(json_line({"config": cfg["name"], "config_hash": cfg.config_hash(),
+                         "team": cfg["team.kind"], "power_control": cfg["radio.power_control"],
+                         "seed": result.seed, **summary, "out": args.out,
+                         "trace": args.trace}))
     else:
         print(format_summary(cfg, summary, result.seed))
         if args.out:
@@ -72,8 +69,9 @@ def run(args) -> int:
 def _ms(d: dict, fmt: str = "{:.3f}") -> str:
     if d["mean"] is None:
         return "n/a"
-    se = "n/a" if d["se"] is None else fmt.format(d["se"])
-    return f"{fmt.format(d['mean'])} ± {se}"
+    if d["se"] is None:  # one replicate (or one finite value): no standard error
+        return fmt.format(d["mean"])
+    return f"{fmt.format(d['mean'])} ± {fmt.format(d['se'])}"
 
 
 def _time(d: dict) -> str:
@@ -86,7 +84,8 @@ def format_summary(cfg, summary: dict, seed: int) -> str:
     head = (f"{cfg['name']} [{cfg.config_hash()}]: {v['team.kind']} team of {cfg.agents} "
             f"({v['team.relays']} relays, {v['team.sensors']} sensors, {v['team.manipulators']} "
             f"manipulators), power control {'on' if v['radio.power_control'] else 'off'}, "
-            f"{v['duration_s']:g} s; {summary['replicates']} replicates, seed {seed}")
+            f"{v['duration_s']:g} s; {summary['replicates']} replicate"
+            f"{'s' if summary['replicates'] != 1 else ''}, seed {seed}")
     lines = [head,
              f"  coverage (ever seen)      {_ms(summary['coverage'])}",
              f"  coverage (instantaneous)  {_ms(summary['coverage_instant'])}",

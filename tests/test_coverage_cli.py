@@ -83,3 +83,23 @@ def test_bad_input_is_one_line_exit_2_and_no_file(case, tmp_path, capsys, monkey
     assert err.count("\n") == 1 and "Traceback" not in err
     assert message in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_out_is_csv_or_parquet_by_name_and_one_replicate_has_no_standard_error(tmp_path,
+                                                                             capsys):
+    from abm.io import read_metadata
+    from heteroswarm.cli import main
+
+    assert main(["coverage", "pursuit-evasion", "--set", "duration_s=10", "--replicates", "1",
+                 "--out", str(tmp_path / "r.csv"), "--trace", str(tmp_path / "t.csv")]) == 0
+    text = capsys.readouterr().out
+    assert "1 replicate," in text and "±" not in text and "n/a" not in text
+    runs = pd.read_csv(tmp_path / "r.csv", comment="#")
+    assert len(runs) == 1 and read_metadata(tmp_path / "r.csv")["seed"] == 0
+    trace = pd.read_csv(tmp_path / "t.csv", comment="#")
+    relay_links = trace[(trace.kind == "sensor")].links.dropna().astype(str)
+    assert relay_links.str.fullmatch(r"-?\d+(;-?\d+)*").all()  # agent ids stay integers
+    for out, message in (("r.txt", "unknown file type '.txt'"),
+                         ("nowhere/r.parquet", "directory 'nowhere' does not exist")):
+        assert main(["coverage", "pursuit-evasion", "--replicates", "1", "--out", out]) == 2
+        assert message in capsys.readouterr().err
