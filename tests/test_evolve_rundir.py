@@ -157,3 +157,37 @@ def test_extending_a_finished_run_equals_running_longer(run, tmp_path):
     assert np.array_equal(a.best_genome, b.best_genome)
     assert (ext / "best_parameters.csv").read_text().count("\n") == 6
     assert tomllib.loads((ext / "ga.toml").read_text())["ga"]["generations"] == 5
+
+
+def test_two_identical_runs_write_byte_identical_result_files_but_their_timings(run, tmp_path):
+    d, obj, _ = run
+    again = tmp_path / "again"
+    evolve(obj, GA, 5, jobs=1, run_dir=again, progress=False, stream=io.StringIO())
+    for name in ("generations.parquet", "evaluations.parquet", "post_evaluations.parquet",
+                 "best_parameters.csv", "mean_parameters.csv", "config.toml", "ga.toml"):
+        assert (again / name).read_bytes() == (d / name).read_bytes(), name
+    assert not (again / "timings.parquet").read_bytes() == (d / "timings.parquet").read_bytes()
+
+
+def test_the_checkpoint_is_data_and_a_damaged_one_is_refused_in_one_line(run, tmp_path):
+    import shutil
+    import zipfile
+
+    d, obj, res = run
+    with np.load(d / "checkpoint.npz", allow_pickle=False) as arrays:  # no pickle inside
+        assert {"genomes", "scores", "meta"} <= set(arrays.files)
+        assert np.array_equal(arrays["genomes"][1], res.state.genomes[1])
+    bad = tmp_path / "bad"
+    shutil.copytree(d, bad)
+    (bad / "checkpoint.npz").write_bytes(b"not a checkpoint")
+    with pytest.raises(ConfigError, match="checkpoint.npz is not a readable checkpoint"):
+        RunDirectory(bad).load_checkpoint()
+    # an array that needs pickle (an object array) is refused, never unpickled
+    with zipfile.ZipFile(d / "checkpoint.npz") as z:
+        names = z.namelist()
+    arrays = dict(np.load(d / "checkpoint.npz", allow_pickle=False))
+    arrays["genomes"] = np.array([object()], dtype=object)
+    np.savez(bad / "checkpoint.npz", **arrays)
+    with pytest.raises(ConfigError, match="is not a readable checkpoint"):
+        RunDirectory(bad).load_checkpoint()
+    assert "meta.npy" in names
