@@ -112,3 +112,19 @@ def test_heteroswarm_has_a_version():
     import heteroswarm
 
     assert heteroswarm.__version__.count(".") >= 2
+
+
+def test_the_help_text_lists_exactly_the_commands_the_readme_documents(capsys):
+    import re
+
+    from heteroswarm.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    listed = set(re.search(r"\{([a-z,]+)\}", text).group(1).split(","))
+    assert listed == set(_synopses()) == set(_subcommands())
+    for name, parser in _subcommands().items():
+        helptext = parser.format_help()
+        for opt in _options(parser):
+            assert opt in helptext, (name, opt)
