@@ -17,8 +17,10 @@ A stream's state is two uint64 words (state, increment) kept in a row of a
 
 Seeding: every stream comes from a ``numpy.random.SeedSequence``
 (:func:`stream_from_seedseq`); a robot's decision stream comes from one
-32-bit integer (:func:`decision_stream`), which is what the firmware's
-``seed,<n>`` command takes.
+64-bit integer (:func:`decision_stream`), which is what the firmware's
+``seed,<n>`` command takes. 64 bits because a paper-scale GA seeds about
+480 000 robot streams: 32-bit seeds would collide about 27 times (birthday
+bound n(n-1)/2 / 2**32), 64-bit ones with probability about 6e-9.
 """
 
 from __future__ import annotations
@@ -61,15 +63,22 @@ def stream_from_seedseq(ss: np.random.SeedSequence) -> tuple[int, int]:
 
 
 def decision_seed_from_seedseq(ss: np.random.SeedSequence) -> int:
-    """A 32-bit robot decision seed (what the firmware's ``seed,<n>`` takes)."""
-    return int(ss.generate_state(1, dtype=np.uint32)[0])
+    """A 64-bit robot decision seed (what the firmware's ``seed,<n>`` takes):
+    words 0 and 1 of ``ss.generate_state(2, uint32)``, word 0 the low half,
+    which is also ``ss.generate_state(1, uint64)[0]``."""
+    w = ss.generate_state(2, dtype=np.uint32)
+    return int(w[0]) | (int(w[1]) << 32)
 
 
-def decision_stream(seed32: int) -> tuple[int, int]:
-    """The decision stream of a robot seeded with the 32-bit integer ``seed32``."""
-    if not 0 <= int(seed32) < 2**32:
-        raise ValueError(f"decision seed must be in [0, 2**32), got {seed32}")
-    return pcg32_seed(int(seed32), DECISION_STREAM)
+def decision_stream(seed: int) -> tuple[int, int]:
+    """The decision stream of a robot seeded with the integer ``seed`` in
+    [0, 2**64): PCG32 with initstate = seed, initseq = DECISION_STREAM."""
+    # bool and float are refused, not truncated: a seed is an exact integer
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"decision seed must be an integer in [0, 2**64), got {seed!r}")
+    if not 0 <= int(seed) < 2**64:
+        raise ValueError(f"decision seed must be in [0, 2**64), got {seed}")
+    return pcg32_seed(int(seed), DECISION_STREAM)
 
 
 def streams_array(streams) -> np.ndarray:

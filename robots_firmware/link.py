@@ -136,7 +136,10 @@ class FirmwareLink:
         name, source, crc = self.ask("status", "status")
         return name, source, int(crc, 16)
 
-    def seed(self, seed32: int) -> None:
-        (echo,) = self.ask(f"seed,{int(seed32)}", "seed")
-        if int(echo) != int(seed32):
-            raise ValueError(f"seed echo {echo} != {seed32}")
+    def seed(self, seed: int) -> None:
+        """Seed the decision stream as ``abm.rng.decision_stream(seed)``, seed
+        in [0, 2**64); raise FirmwareError if refused."""
+        text = str(int(seed))
+        (echo,) = self.ask(f"seed,{text}", "seed")
+        if echo != text:
+            raise ValueError(f"seed echo {echo} != {text}")

@@ -35,7 +35,7 @@ class SerialDecider:
     the decisions asked.
     """
 
-    def __init__(self, link: FirmwareLink, rule_set: RuleSet, values, seed32: int):
+    def __init__(self, link: FirmwareLink, rule_set: RuleSet, values, seed: int):
         self.link = link
         self.rule_set = rule_set
         link.set_parameters(parameters_line(rule_set, values))
@@ -45,7 +45,7 @@ class SerialDecider:
             raise FirmwareError(
                 f"the firmware holds {name} with CRC {crc:08X}, expected {rule_set.name} {want:08X}"
             )
-        link.seed(int(seed32))
+        link.seed(int(seed))  # the robot's 64-bit world.decision_seeds[i]
         self.calls = 0
 
     def _bool(self, line: str, name: str) -> bool:

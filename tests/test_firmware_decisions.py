@@ -19,13 +19,15 @@ from robots_firmware.testing import SimulatedBoard
 KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
 
 
-def compare(link, rule_set, values, seed, per_kind, tmax=60):
+def compare(link, rule_set, values, seed, per_kind, tmax=60, firmware_seed=None):
     """Interleave ``per_kind`` decisions of each kind, in a random order, on the
     firmware and in the kernel; return per kind [count, mismatches, worst |angle
-    difference|, 'yes' answers (for turns: the largest |angle|)]."""
+    difference|, 'yes' answers (for turns: the largest |angle|)].
+    ``firmware_seed``: seed the firmware with this instead (to show a wrong
+    seed is caught)."""
     link.set_parameters(pr.parameters_line(rule_set, values))
     v64 = pr.robot_values(rule_set, values).astype(np.float64)  # what the robot holds
-    link.seed(seed)
+    link.seed(seed if firmware_seed is None else firmware_seed)
     st = rng.streams_array([rng.decision_stream(seed)])
     g = np.random.default_rng(seed)
     order = np.repeat(np.arange(len(KINDS)), per_kind)
@@ -60,14 +62,14 @@ def compare(link, rule_set, values, seed, per_kind, tmax=60):
             assert value in ("0", "1"), reply
             s[1] += (value == "1") != bool(want)
             s[3] += bool(want)
-    # both streams are still in step
-    assert link.ask_bool("search", "search") == dk.search_giveup(cid, v64, st, 0)
+    if firmware_seed is None:  # both streams are still in step
+        assert link.ask_bool("search", "search") == dk.search_giveup(cid, v64, st, 0)
     return stats
 
 
-def run_case(name, values, seed, per_kind, tmax=60):
+def run_case(name, values, seed, per_kind, tmax=60, firmware_seed=None):
     with SimulatedBoard("uno") as board:
-        return compare(board.link, RULE_SETS[name], values, seed, per_kind, tmax)
+        return compare(board.link, RULE_SETS[name], values, seed, per_kind, tmax, firmware_seed)
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +86,12 @@ def results(firmware_build):
                                             IANT13.highs), 505, 150, 4),
         "cpfa7 highs": ("cpfa7", CPFA7.highs * np.where(np.arange(7) == CPFA7.index(
             "informedSearchCorrelationDecayRate"), 0.0, 1.0), 606, 150, 60),
+        # 64-bit seeds (world.decision_seeds): above 2^32, above 2^63, the largest
+        "seed 2^32 + 5": ("iant13", IANT13.defaults(), 2**32 + 5, 50, 60),
+        "seed 2^63 + 12345": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, 50, 60),
+        "seed 2^64 - 1": ("iant13", IANT13.random(g), 2**64 - 1, 50, 60),
+        # the firmware given only the low 32 bits of 2^63 + 12345
+        "seed 2^63 + 12345, low half": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, 50, 60, 12345),
     }
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {k: pool.submit(run_case, *v) for k, v in cases.items()}
@@ -109,6 +117,22 @@ def test_other_parameter_sets_agree(results, case):
     for kind, (count, wrong, worst, _) in results[case].items():
         assert count == 150 and wrong == 0, (kind, wrong)
         assert worst < 1e-5, (kind, worst)
+
+
+@pytest.mark.parametrize("case", ["seed 2^32 + 5", "seed 2^63 + 12345", "seed 2^64 - 1"])
+def test_seeds_above_32_bits_decide_like_python(results, case):
+    """Seeded with a 64-bit number, the firmware makes 300 decisions exactly as
+    abm.rng.decision_stream(seed) makes them in Python."""
+    for kind, (count, wrong, worst, _) in results[case].items():
+        assert count == 50 and wrong == 0, (kind, wrong)
+        assert worst < 1e-6, (kind, worst)
+
+
+def test_a_firmware_keeping_only_32_bits_would_be_caught(results):
+    """The comparison can fail: seeded with the low half of 2^63 + 12345 (what
+    a 32-bit seed would keep), the firmware's decisions are not Python's."""
+    stats = results["seed 2^63 + 12345, low half"]
+    assert stats["turn"][2] > 1e-3 or sum(s[1] for s in stats.values()) > 0
 
 
 def test_wide_turns_were_exercised(results):

@@ -126,6 +126,49 @@ def test_float_float_functions_are_accurate(hostcheck):
         assert abs(exact(hostcheck.ff(f"cos {j}")) - c) <= Decimal("1e-11"), j
 
 
+def u64_expected(text: str) -> str:
+    """What hs_parse_u64 must answer ("status value"), from the protocol's
+    rule for seed,<n>: 1 to 20 digits, nothing else, at most 2^64 - 1."""
+    if text == "":
+        return "1 0"  # empty
+    for i, c in enumerate(text):
+        if c not in "0123456789":
+            return "2 0" if c in "eE" and i else "4 0"  # exponent, bad number
+    if len(text) > 20:
+        return "5 0"  # too many digits
+    return f"0 {int(text)}" if int(text) < 2**64 else "7 0"  # out of range
+
+
+def test_u64_parsing_matches_python(hostcheck):
+    """hs_parse_u64 (the firmware's seed,<n>) reads exactly what Python's int()
+    reads, and refuses the rest with the right reason: around 2^64 (every
+    carry of the last digit), lengths 1 to 22 with leading zeros, and junk."""
+    g = np.random.default_rng(64)
+    texts = ["", "0", "00000000000000000000", "18446744073709551615", "18446744073709551616",
+             "99999999999999999999", "10000000000000000000", "1e5", "e5", "+1", "-0", "1.5"]
+    texts += [str(2**64 + k) for k in range(-1500, 1500, 7)]
+    texts += [str(2**32 + k) for k in range(-20, 20)]
+    for _ in range(3000):
+        digits = "".join(g.choice(list("0123456789"), int(g.integers(1, 23))))
+        texts.append(digits)
+        texts.append(digits[: int(g.integers(0, len(digits) + 1))].rjust(int(g.integers(0, 22)), "0"))
+        texts.append("".join(g.choice(list("0123456789eE+-.x"), int(g.integers(1, 8)))))
+    for text in texts:
+        assert hostcheck.ask(f"u64 {text}") == u64_expected(text), text
+    assert sum(u64_expected(t).startswith("0 ") for t in texts) > 2000  # both kinds were tried
+
+
+def test_host_build_decides_like_python_for_64_bit_seeds(hostcheck):
+    """Random seeds over all of [0, 2^64): the host build's stream is
+    abm.rng.decision_stream(seed), draw for draw."""
+    g = np.random.default_rng(2**20)
+    seeds = [2**64 - 1, 2**63, 2**32] + [int(x) for x in g.integers(0, 2**64, 30, dtype=np.uint64)]
+    for seed in seeds:
+        wrong, worst = decision_run(hostcheck, IANT13, IANT13.defaults(), seed=seed, count=40)
+        assert wrong == 0 and worst < 1e-9, (seed, wrong, worst)
+    assert hostcheck.ask("seed 18446744073709551616") == "error 7"
+
+
 def decision_run(hc, rule_set, values, seed, count, tmax=60):
     """Interleaved decisions from the host build and the numba kernel; returns
     (mismatched yes/no answers, largest angle difference)."""

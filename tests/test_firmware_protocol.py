@@ -10,6 +10,8 @@ import zlib
 import numpy as np
 import pytest
 
+from abm import rng
+from abm.foraging.kernels import decisions as dk
 from abm.foraging.params import CPFA7, IANT13, RULE_SETS
 from robots_firmware import export as ex
 from robots_firmware import protocol as pr
@@ -243,13 +245,68 @@ def test_bad_decision_arguments_draw_nothing(uno):
     link.seed(2024)
     bad = ["travel,3", "travel,-1", "travel", "search,1", "turn,1,0", "turn,1", "turn,3,2",
            "turn,1,16777217", "turn,1,2.5", "lay,9", "lay,-2", "fidelity,x", "follow,1e1",
-           "seed,4294967296", "seed,-1"]
+           "seed,18446744073709551616", "seed,-1"]
     for line in bad:
         assert link.command(line).startswith("error,"), line
     after_errors = [link.command("turn,1,3") for _ in range(5)]
     link.seed(2024)
     assert [link.command("turn,1,3") for _ in range(5)] == after_errors
-    assert link.command("seed,4294967295") == "seed,4294967295"
+    assert link.command("seed,18446744073709551615") == "seed,18446744073709551615"
+
+
+#: Malformed seeds and the firmware's answers (README, "The serial protocol").
+BAD_SEEDS = {
+    "seed,18446744073709551616": "error,argument 1: out of range",  # 2^64
+    "seed,99999999999999999999": "error,argument 1: out of range",
+    "seed,000000000000000000001": "error,argument 1: too many digits",  # 21 digits
+    "seed,184467440737095516150": "error,argument 1: too many digits",
+    "seed,-1": "error,argument 1: bad number",
+    "seed,+5": "error,argument 1: bad number",
+    "seed,1.0": "error,argument 1: bad number",
+    "seed,0x10": "error,argument 1: bad number",
+    "seed, 5": "error,argument 1: bad number",
+    "seed,5 ": "error,argument 1: bad number",
+    "seed,1e3": "error,argument 1: exponent not allowed",
+    "seed,": "error,argument 1: empty",
+    "seed,5,6": "error,seed takes 1 argument",
+}
+
+
+def first_turns(seed, count=5):
+    """Python's first iant13-default ``turn,1,3`` answers of decision stream ``seed``."""
+    v64 = pr.robot_values(IANT13, IANT13.defaults()).astype(np.float64)
+    st = rng.streams_array([rng.decision_stream(seed)])
+    return [dk.turn_angle(IANT13.id, v64, st, 0, 1, 3) for _ in range(count)]
+
+
+def firmware_turns(link, count=5):
+    return [float(link.ask("turn,1,3", "turn")[0]) for _ in range(count)]
+
+
+def test_malformed_seeds_are_refused_and_the_stream_untouched(uno):
+    """Each malformed seed gets its error; afterwards the firmware draws what
+    Python's stream of the last good seed draws first."""
+    link = uno.link
+    assert link.command(pr.parameters_line(IANT13, IANT13.defaults())) == "ok"
+    seed = 2**63 + 12345
+    link.seed(seed)
+    for line, want in BAD_SEEDS.items():
+        assert link.command(line) == want, line
+    assert firmware_turns(link) == pytest.approx(first_turns(seed), abs=1e-6)
+
+
+@pytest.mark.parametrize("text, seed", [
+    ("0", 0), ("000", 0), ("0042", 42), ("4294967295", 2**32 - 1), ("4294967296", 2**32),
+    ("4294967301", 2**32 + 5), ("9223372036854788153", 2**63 + 12345),
+    ("18446744073709551615", 2**64 - 1), ("00000000000000000007", 7),
+])
+def test_seeds_up_to_2_pow_64_are_taken_exactly(uno, text, seed):
+    """Up to 20 digits, to 2^64 - 1: echoed as the exact decimal, and the
+    stream is Python's decision_stream of that number."""
+    link = uno.link
+    assert link.command(pr.parameters_line(IANT13, IANT13.defaults())) == "ok"
+    assert link.command(f"seed,{text}") == f"seed,{seed}"
+    assert firmware_turns(link) == pytest.approx(first_turns(seed), abs=1e-6)
 
 
 def test_stack_never_nears_the_static_data(uno):
@@ -258,7 +315,8 @@ def test_stack_never_nears_the_static_data(uno):
     link.command(pr.parameters_line(IANT13, IANT13.highs))
     for line in ["turn,1,1", "turn,2,16777216", "lay,8", "follow,-1", "fidelity,3", "ultrasound",
                  "compass", "parameters", "status", "drive,1", pr.parameters_line(CPFA7, CPFA7.highs),
-                 "turn,1,0", "lay,8", "fidelity,8", "follow,8", "x" * 400]:
+                 "turn,1,0", "lay,8", "fidelity,8", "follow,8", "seed,18446744073709551615",
+                 "seed,99999999999999999999", "x" * 400]:
         link.command(line)
     (unused,) = link.ask("mem", "mem")
     assert int(unused) >= 256

@@ -15,7 +15,8 @@
  *   const I          -> H L          constant I (0 pi, 1 4pi, 2 pi/2, 3 ln2/32, 4+n 1/n!
  *                                    for n = 0..17, 22+m 2^(m/32) for m = 0..31)
  *   params ID H...   -> ok           the active parameter set
- *   seed N           -> ok
+ *   u64 TEXT         -> status N     hs_parse_u64 (N = 0 unless status 0)
+ *   seed TEXT        -> ok, or error status (hs_parse_u64, as the firmware's seed,<n>)
  *   normal           -> H L          hs_normal
  *   travel I | search | turn I T | lay N | fidelity N | follow N -> 0/1 or H L
  * SPDX-License-Identifier: MIT
@@ -79,6 +80,11 @@ int main(void) {
       printf("%u ", st);
       put_hex(f);
       putchar('\n');
+    } else if (!strcmp(arg[0], "u64")) {
+      uint64_t v = 0;
+      const char *txt = n > 1 ? arg[1] : "";
+      uint8_t st = hs_parse_u64(txt, (uint8_t)strlen(txt), &v);
+      printf("%u %llu\n", st, (unsigned long long)v);
     } else if (!strcmp(arg[0], "crc")) {
       uint8_t bytes[512];
       const char *hexs = n > 1 ? arg[1] : "";
@@ -104,8 +110,15 @@ int main(void) {
       for (int i = 2; i < n && i - 2 < HS_MAX_PARAMS; i++) P.v[i - 2] = from_hex(arg[i]);
       puts("ok");
     } else if (!strcmp(arg[0], "seed")) {
-      hs_decision_seed(&rng, (uint32_t)strtoul(arg[1], NULL, 10));
-      puts("ok");
+      uint64_t v = 0;
+      const char *txt = n > 1 ? arg[1] : "";
+      uint8_t st = hs_parse_u64(txt, (uint8_t)strlen(txt), &v);
+      if (st) {
+        printf("error %u\n", st);
+      } else {
+        hs_decision_seed(&rng, v);
+        puts("ok");
+      }
     } else if (!strcmp(arg[0], "normal")) {
       put_ff(hs_normal(&rng));
     } else if (!strcmp(arg[0], "travel")) {

@@ -12,6 +12,10 @@
 
 #include <string.h>
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "hs_parse_u64 copies 16-bit limbs into a uint64: little-endian only"
+#endif
+
 #define LIMBS 12 /* 16-bit limbs, least significant first: 192 bits */
 
 typedef struct {
@@ -216,6 +220,29 @@ uint8_t hs_parse_u32(const char *s, uint8_t len, uint32_t max, uint32_t *out) {
   }
   if (v > max) return HS_NUM_RANGE;
   *out = v;
+  return HS_NUM_OK;
+}
+
+uint8_t hs_parse_u64(const char *s, uint8_t len, uint64_t *out) {
+  if (len == 0) return HS_NUM_EMPTY;
+  /* the characters first, so "1e30" is an exponent, not too many digits */
+  for (uint8_t i = 0; i < len; i++) {
+    if (!is_digit(s[i])) return ((s[i] == 'e' || s[i] == 'E') && i) ? HS_NUM_EXPONENT : HS_NUM_SYNTAX;
+  }
+  if (len > HS_NUM_MAX_U64) return HS_NUM_DIGITS;
+  /* in the 192-bit integer (no 64-bit arithmetic: less flash on the AVR);
+   * 20 digits stay below 2^67, so limb 4 (bits 64-79) says out of range */
+  big_t x, d;
+  big_set(&x, 0);
+  for (uint8_t i = 0; i < len; i++) {
+    big_mul_small(&x, 10);
+    big_set(&d, (uint8_t)(s[i] - '0'));
+    big_add(&x, &d);
+  }
+  if (x.h[4]) return HS_NUM_RANGE;
+  /* limbs least significant first, each little-endian: the uint64's bytes
+   * (no 64-bit shifts pulled in) */
+  memcpy(out, x.h, sizeof *out);
   return HS_NUM_OK;
 }
 

@@ -38,6 +38,11 @@ uint8_t hs_parse_f32(const char *s, uint8_t len, float *out);
 /* Parse s[0..len) as an unsigned decimal integer in [0, max]. */
 uint8_t hs_parse_u32(const char *s, uint8_t len, uint32_t max, uint32_t *out);
 
+/* Parse s[0..len) as an unsigned decimal integer in [0, 2^64 - 1]: digits
+ * only (no sign), at most HS_NUM_MAX_U64 of them, leading zeros counted. */
+#define HS_NUM_MAX_U64 20
+uint8_t hs_parse_u64(const char *s, uint8_t len, uint64_t *out);
+
 /* Parse s[0..len) as a decimal integer in [min, max] with optional sign. */
 uint8_t hs_parse_i32(const char *s, uint8_t len, int32_t min, int32_t max, int32_t *out);
 

@@ -302,11 +302,24 @@ void HsProtocol::cmdDefaults() {
 }
 
 void HsProtocol::cmdSeed() {
-  uint32_t s;
-  if (!argU32(1, 0xFFFFFFFFUL, &s)) return;
+  uint64_t s;
+  uint8_t st = hs_parse_u64(field_[1], flen_[1], &s);
+  if (st) {
+    argError(io_, 1, numReason(st));
+    return; /* the stream is untouched */
+  }
   hs_decision_seed(&rng_, s);
+  /* echo the digits without leading zeros: that is s in decimal, and Print
+   * has no 64-bit number (a 64-bit division would cost flash) */
+  const char *d = field_[1];
+  uint8_t n = flen_[1];
+  while (n > 1 && *d == '0') {
+    d++;
+    n--;
+  }
   io_.print(F("seed,"));
-  io_.println(s);
+  io_.write((const uint8_t *)d, n);
+  io_.println();
 }
 
 void HsProtocol::cmdTravel() {

@@ -23,8 +23,8 @@ void hs_pcg32_seed(hs_pcg32_t *r, uint64_t initstate, uint64_t initseq) {
   hs_pcg32_next(r);
 }
 
-void hs_decision_seed(hs_pcg32_t *r, uint32_t seed32) {
-  hs_pcg32_seed(r, seed32, HS_DECISION_STREAM);
+void hs_decision_seed(hs_pcg32_t *r, uint64_t seed) {
+  hs_pcg32_seed(r, seed, HS_DECISION_STREAM);
 }
 
 float hs_uniform(hs_pcg32_t *r) {

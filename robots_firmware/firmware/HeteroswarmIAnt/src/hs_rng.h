@@ -24,8 +24,9 @@ typedef struct {
 
 /* pcg32_srandom_r(initstate, initseq), as abm.rng.pcg32_seed. */
 void hs_pcg32_seed(hs_pcg32_t *r, uint64_t initstate, uint64_t initseq);
-/* A robot's decision stream, as abm.rng.decision_stream(seed32). */
-void hs_decision_seed(hs_pcg32_t *r, uint32_t seed32);
+/* A robot's decision stream, as abm.rng.decision_stream(seed): the whole
+ * 64-bit seed is PCG32's initstate. */
+void hs_decision_seed(hs_pcg32_t *r, uint64_t seed);
 uint32_t hs_pcg32_next(hs_pcg32_t *r);
 /* A float in [0, 1), a multiple of 2^-24 (one draw). */
 float hs_uniform(hs_pcg32_t *r);
