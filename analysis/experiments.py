@@ -1,4 +1,4 @@
-"""The paper's experiments, as :class:`analysis.reproduce.Experiment` s.
+"""The paper's experiments, as :class:`analysis.experiment.Experiment` s.
 
 * :class:`Collection`: the test bed's collection rate with and without the
   drone, one cluster of 32 and four of 8 (paper section 4.3, Fig. 3b).
