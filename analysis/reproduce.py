@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from abm.fields import content_hash
 from abm.io import atomic_write_text, git_commit, package_versions, read_metadata, write_parquet
 from analysis.experiment import Claim, Experiment, Outcome, Settings
 
@@ -199,8 +200,11 @@ def render_report(chosen: list[Experiment], outcomes: dict[str, Outcome], settin
     hashes = {}
     for exp in chosen:
         path = _table_path(out, exp.name, next(iter(outcomes[exp.name].tables)), True)
-        hashes[exp.name] = outcomes[exp.name].key.get("config_hashes", read_metadata(path).get(
-            "config_hash"))
+        h = outcomes[exp.name].key.get("config_hashes",
+                                       read_metadata(path).get("config_hash"))
+        if isinstance(h, list) and len(h) > 6:  # a sweep: its size and one hash of them all
+            h = f"{len(h)} configs, together {content_hash(sorted(h))}"
+        hashes[exp.name] = h
     versions = package_versions()
     lines += [
         "## Provenance",
