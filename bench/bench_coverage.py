@@ -56,9 +56,12 @@ def agent_steps(cfg) -> int:
     return cfg.agents * cfg.steps
 
 
-def throughput(cfg, seeds) -> float:
-    """Agent-steps per second of the kernel (median over seeds)."""
-    return agent_steps(cfg) / float(np.median(kernel_seconds(cfg, seeds)))
+def throughput(cfg, seeds, rounds: int = 3) -> float:
+    """Agent-steps per second of the kernel: the median over seeds of each seed's
+    fastest of ``rounds`` runs (the least disturbed by other work on the machine)."""
+    seeds = list(seeds)
+    best = np.min([kernel_seconds(cfg, seeds) for _ in range(rounds)], axis=0)
+    return agent_steps(cfg) / float(np.median(best))
 
 
 def scaled_world(agents: int, duration_s: float = 120.0):
