@@ -35,5 +35,5 @@ bench: $(STAMP)
 	$(PY) bench/run.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache demo-output bench/results.json
+	rm -rf $(VENV) build *.egg-info .pytest_cache demo-output reproduction bench/results.json
 	$(MAKE) -C robots_firmware clean
