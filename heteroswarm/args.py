@@ -19,6 +19,7 @@ from abm.errors import ConfigError
 __all__ = [
     "EXIT_BAD_INPUT",
     "Parser",
+    "add_replicate_args",
     "add_world_args",
     "jobs",
     "json_line",
@@ -86,6 +87,22 @@ def add_world_args(p: argparse.ArgumentParser, params: bool = True) -> None:
         p.add_argument("--params", metavar="FILE",
                        help="controller parameters: a run directory, best.json, a CSV in "
                             "iAnt-Sim's layout or a TOML [parameters] table")
+
+
+def add_replicate_args(p: argparse.ArgumentParser, trace_help: str) -> None:
+    """The options of a command that runs seeded replicates of a world and writes its
+    runs and trace: ``--replicates --seed --jobs --out --trace --json --progress``."""
+    p.add_argument("--replicates", type=positive_int, default=10, metavar="N",
+                   help="number of replicates (default 10)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
+    p.add_argument("--jobs", type=jobs, default=1, metavar="J",
+                   help="worker processes, -1 for all cores (default 1)")
+    p.add_argument("--out", metavar="FILE.parquet|FILE.csv",
+                   help="write one row per replicate (Parquet or CSV, by the name)")
+    p.add_argument("--trace", metavar="FILE.parquet|FILE.csv", help=trace_help)
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when it is a terminal)")
 
 
 def run_parser(parser: argparse.ArgumentParser, argv=None, func=None) -> int:

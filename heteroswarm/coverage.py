@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from heteroswarm.args import add_world_args, jobs, json_line, positive_int, seed
+from heteroswarm.args import add_replicate_args, add_world_args, json_line
 
 
 def register(sub) -> argparse.ArgumentParser:
@@ -18,18 +18,8 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--params", metavar="FILE",
                    help="controller gains: a GA run directory, its best.json, a JSON object or "
                         "a TOML [gains] table")
-    p.add_argument("--replicates", type=positive_int, default=10, metavar="N",
-                   help="number of replicates (default 10)")
-    p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
-    p.add_argument("--jobs", type=jobs, default=1, metavar="J",
-                   help="worker processes, -1 for all cores (default 1)")
-    p.add_argument("--out", metavar="FILE.parquet|FILE.csv",
-                   help="write one row per replicate (Parquet or CSV, by the name)")
-    p.add_argument("--trace", metavar="FILE.parquet|FILE.csv",
-                   help="write every agent's position, heading, mode, relay, SINR and links per step")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar on stderr (default: when it is a terminal)")
+    add_replicate_args(p, "write every agent's position, heading, mode, relay, SINR and links "
+                          "per step")
     p.set_defaults(func=run)
     return p
 
