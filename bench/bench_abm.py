@@ -8,20 +8,11 @@ before the clock starts); one core, no trace. Run with ``make bench``.
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-import tempfile
 import time
-from pathlib import Path
 
+import numba as nb
 import numpy as np
-
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-import numba as nb  # noqa: E402
+from common import startup  # noqa: E402  (puts the checkout on sys.path)
 
 from abm.foraging.config import load_config  # noqa: E402
 from abm.foraging.kernels.foraging import run_foraging  # noqa: E402
@@ -112,18 +103,6 @@ def scaling(key: str, values, base: str = "iant-sim", extra=None) -> dict:
     return out
 
 
-def startup() -> dict:
-    """Seconds to import and compile the kernels in a new process: with an
-    empty numba cache (first call) and with the cache it left (start-up)."""
-    code = ("import time; t = time.perf_counter(); from abm.foraging.simulate import warm_kernels; "
-            "warm_kernels(); print(time.perf_counter() - t)")
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
-        first = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
-        cached = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
-    return {"first_call_compile_s": first, "cached_startup_s": cached}
-
-
 def run() -> dict:
     warm_kernels()
     testbed = load_config("testbed")
@@ -139,7 +118,7 @@ def run() -> dict:
         "ns_per_robot_tick_vs_tags": scaling(
             "tags.count", [32, 128, 512, 2048, 4096], extra=lambda v: {"tags.layout": "random"}),
     }
-    res.update(startup())
+    res.update(startup("abm.foraging.simulate"))
     tags = list(res["ns_per_robot_tick_vs_tags"].values())
     robots = list(res["ns_per_robot_tick_vs_robots"].values())
     res["tag_scaling_max_over_min"] = max(tags) / min(tags)

@@ -10,19 +10,11 @@ one core, no trace; medians over seeds. Run with ``make bench``.
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numba as nb
 import numpy as np
-
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from common import startup  # noqa: E402  (puts the checkout on sys.path)
 
 from abm.coverage.config import load_config  # noqa: E402
 from abm.coverage.kernels.step import run_coverage  # noqa: E402
@@ -158,18 +150,6 @@ def reference_speedup(steps: int = 150) -> dict:
             "speedup": tr / tk}
 
 
-def startup() -> dict:
-    """Seconds to import and compile the kernel in a new process: with an empty numba
-    cache (first call) and with the cache it left (start-up)."""
-    code = ("import time; t = time.perf_counter(); from abm.coverage.simulate import warm_kernels; "
-            "warm_kernels(); print(time.perf_counter() - t)")
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
-        first = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
-        cached = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
-    return {"first_call_compile_s": first, "cached_startup_s": cached}
-
-
 def run() -> dict:
     """Every figure of this section (bench/run.py collects it)."""
     warm_kernels()
@@ -183,7 +163,7 @@ def run() -> dict:
         "floor_anchor_agent_steps_per_s": {str(n): v for n, v in FLOOR_ANCHORS.items()},
         "reference": reference_speedup(),
     }
-    res.update(startup())
+    res.update(startup("abm.coverage.simulate"))
     sc = res["ns_per_agent_step_vs_agents"]
     res["scaling_200_over_20"] = sc["200"] / sc["20"]
     # the kernel's speed over the floor's, at the same team sizes (floor measured here)

@@ -1,0 +1,26 @@
+"""What the benchmark sections share: the checkout on ``sys.path`` and the
+start-up measurement of a world's kernels."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+def startup(module: str) -> dict:
+    """Seconds to import ``module`` and run its ``warm_kernels()`` in a new process:
+    with an empty numba cache (first call, compiling) and with the cache it left."""
+    code = (f"import time; t = time.perf_counter(); from {module} import warm_kernels; "
+            "warm_kernels(); print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+        first = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
+        cached = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
+    return {"first_call_compile_s": first, "cached_startup_s": cached}
