@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 import time
 
+import common  # noqa: E402  (puts the checkout on sys.path)
 import numba as nb
 import numpy as np
-from common import startup  # noqa: E402  (puts the checkout on sys.path)
+from common import startup  # noqa: E402
 
 from abm.foraging.config import load_config  # noqa: E402
 from abm.foraging.kernels.foraging import run_foraging  # noqa: E402
@@ -59,13 +60,8 @@ def floor_robot_ticks_per_s(cfg) -> float:
 
 
 def kernel_seconds(cfg, seeds) -> list[float]:
-    out = []
-    for seed in seeds:
-        w = build_world(cfg, seed)
-        t = time.perf_counter()
-        run_foraging(*w.kernel_args())
-        out.append(time.perf_counter() - t)
-    return out
+    """Seconds of the kernel alone for each seed."""
+    return common.kernel_seconds(build_world, run_foraging, cfg, seeds)
 
 
 def robot_ticks(cfg) -> int:

@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 import time
 
+import common  # noqa: E402  (puts the checkout on sys.path)
 import numba as nb
 import numpy as np
-from common import startup  # noqa: E402  (puts the checkout on sys.path)
+from common import startup  # noqa: E402
 
 from abm.coverage.config import load_config  # noqa: E402
 from abm.coverage.kernels.step import run_coverage  # noqa: E402
@@ -34,13 +35,7 @@ SCALING_AGENTS = (20, 40, 80, 120, 200)
 
 def kernel_seconds(cfg, seeds) -> list[float]:
     """Seconds of the kernel alone for each seed."""
-    out = []
-    for seed in seeds:
-        w = build_world(cfg, seed)
-        t = time.perf_counter()
-        run_coverage(*w.kernel_args())
-        out.append(time.perf_counter() - t)
-    return out
+    return common.kernel_seconds(build_world, run_coverage, cfg, seeds)
 
 
 def agent_steps(cfg) -> int:

@@ -24,3 +24,17 @@ def startup(module: str) -> dict:
         first = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
         cached = float(subprocess.check_output([sys.executable, "-c", code], env=env, text=True))
     return {"first_call_compile_s": first, "cached_startup_s": cached}
+
+
+def kernel_seconds(build_world, kernel, cfg, seeds) -> list[float]:
+    """Seconds of ``kernel(*world.kernel_args())`` alone for each seed's freshly built
+    world (the world is built before the clock starts)."""
+    import time
+
+    out = []
+    for seed in seeds:
+        w = build_world(cfg, seed)
+        t = time.perf_counter()
+        kernel(*w.kernel_args())
+        out.append(time.perf_counter() - t)
+    return out
