@@ -38,3 +38,17 @@ def test_the_ratio_interval_covers_the_true_ratio_about_95_percent_of_the_time()
 def test_identical_samples_have_no_difference():
     s = paired_statistics([3, 4, 5], [3, 4, 5])
     assert s["diff"] == 0 and s["wilcoxon_p"] == 1.0 and s["ratio"] == 1.0
+
+
+def test_the_shared_standard_error_is_scipys_sem():
+    """``heteroswarm.abm.stats`` computes it with numpy (scipy.stats is slow to import);
+    scipy.stats.sem is the oracle, along either axis, and n < 2 gives NaN."""
+    from heteroswarm.abm.stats import mean_se, standard_error
+
+    x = np.random.default_rng(np.random.SeedSequence(7)).gamma(2.0, 3.0, (5, 9))
+    for axis in (0, 1, -1):
+        np.testing.assert_allclose(standard_error(x, axis=axis), stats.sem(x, axis=axis),
+                                   rtol=1e-12)
+    assert mean_se(x[0]) == pytest.approx({"mean": x[0].mean(), "se": stats.sem(x[0]), "n": 9})
+    assert np.isnan(standard_error([3.0]))
+    assert np.isnan(standard_error(x[:1], axis=0)).all()
