@@ -19,7 +19,6 @@ from scipy.spatial.distance import cdist
 from heteroswarm.abm.coverage.config import load_config, ranges
 from heteroswarm.abm.coverage.gains import GAINS
 from heteroswarm.abm.coverage.kernels.state import C_VIOLATIONS
-from heteroswarm.abm.coverage.kernels.step import run_coverage
 from heteroswarm.abm.coverage.world import build_world
 
 #: the trace stores float32 positions: distances carry ~1e-5 m of rounding
@@ -92,7 +91,7 @@ def test_no_link_breaks_from_adversarial_starts(seed, kind, pc, random_gains):
     # a tree that leaves the workspace is no start at all
     assume(min(start["positions"].min(), 400.0 - start["positions"].max()) >= 1.0)
     w = build_world(cfg, int(seed % 1000), trace=True, initial=start)
-    run_coverage(*w.kernel_args())
+    w.run()
     assert w.counters[C_VIOLATIONS] == 0
     assert trace_violations(w) == 0
 
@@ -102,7 +101,7 @@ def test_random_seeds_and_random_gains_keep_the_network_connected(seed):
     rng = np.random.default_rng(100 + seed)
     cfg = load_config("pursuit-evasion", {"duration_s": 120.0}).with_gains(GAINS.random(rng))
     w = build_world(cfg, seed, trace=True)
-    run_coverage(*w.kernel_args())
+    w.run()
     assert w.counters[C_VIOLATIONS] == 0 and trace_violations(w) == 0
 
 
@@ -115,7 +114,7 @@ def test_random_seeds_and_random_gains_keep_the_network_connected(seed):
 def test_the_presets_never_lose_connectivity(preset, kind, pc):
     cfg = load_config(preset, {"team.kind": kind, "radio.power_control": pc})
     w = build_world(cfg, 0)
-    run_coverage(*w.kernel_args())
+    w.run()
     assert w.counters[C_VIOLATIONS] == 0
 
 
@@ -124,6 +123,6 @@ def test_the_check_sees_a_broken_link():
     cfg = load_config("pursuit-evasion", {"duration_s": 0.3})
     w = build_world(cfg, 0, trace=True)
     w.af[0, :2] = (90.0, 90.0)  # far from everybody
-    run_coverage(*w.kernel_args())
+    w.run()
     assert w.counters[C_VIOLATIONS] >= 1
     assert trace_violations(w) >= 1

@@ -21,7 +21,6 @@ from heteroswarm.abm.coverage.kernels.dynamics import (
     spring_energy,
 )
 from heteroswarm.abm.coverage.kernels.graph import gabriel_brute
-from heteroswarm.abm.coverage.kernels.step import run_coverage
 from heteroswarm.abm.coverage.world import build_world
 
 REST = 20.0
@@ -137,7 +136,7 @@ def test_two_relays_in_the_running_kernel_spread_to_the_rest_length():
                              "gains.target_attraction": 0.0, "duration_s": 60.0,
                              "evader.enabled": False, "base.x_m": 50.0, "base.y_m": 30.0})
     w = build_world(cfg, 0, initial={"positions": [[45.0, 50.0], [55.0, 50.0]]})
-    run_coverage(*w.kernel_args())
+    w.run()
     gap = math.hypot(*(w.af[0, :2] - w.af[1, :2]))
     assert gap == pytest.approx(REST, abs=0.05)
     assert w.counters[0] == 0

@@ -24,7 +24,6 @@ from heteroswarm.abm.coverage.kernels.state import (
     X,
     Y,
 )
-from heteroswarm.abm.coverage.kernels.step import run_coverage
 from heteroswarm.abm.coverage.reference import run_reference
 from heteroswarm.abm.coverage.world import build_world
 
@@ -52,7 +51,7 @@ COUNTER_NAMES = ("violations", "violation_states", "transfers", "qos", "below", 
 def compare(cfg, seed, initial=None):
     kernel = build_world(cfg, seed, trace=True, initial=initial)
     ref = run_reference(build_world(cfg, seed, trace=True, initial=initial))
-    run_coverage(*kernel.kernel_args())
+    kernel.run()
     nh, n = kernel.n_hub, cfg.agents
     assert np.array_equal(kernel.tr_f, np.array(ref.positions, dtype=np.float32))
     assert np.array_equal(kernel.tr_i[:, :, 0], np.array(ref.modes))
@@ -136,7 +135,7 @@ def test_a_changed_gain_is_detected():
     kernel = build_world(cfg, 0, trace=True)
     ref = run_reference(build_world(cfg, 0, trace=True), steps=100)
     kernel.gains[1] *= 1.01  # relay damping
-    run_coverage(*kernel.kernel_args())
+    kernel.run()
     assert not np.array_equal(kernel.tr_f[:100], np.array(ref.positions, dtype=np.float32))
 
 

@@ -176,7 +176,7 @@ def finish(s, st, sc):
 
 
 @nb.njit(cache=True, _nrt=False)
-def run_coverage(s, g, st, ar, sc, tr, t0=0):
+def run_coverage(s, g, st, ar, sc, tr, t0):
     """Run steps t0 .. s.steps - 1 in place (from t0 = 0: after stamping the initial
     state), then the final check. ``curves[t]`` gets (cells ever seen, cells seen now,
     cells ever under a relay camera) of state t. Returns s.steps + 1 when done, else
