@@ -26,9 +26,11 @@ demo: $(STAMP)
 	$(VENV)/bin/heteroswarm reproduce --quick --out demo-output
 
 # Both cores (pytest-xdist; a module's tests stay on one worker, so its fixtures are
-# made once); a hung test fails after pytest-timeout's limit (pyproject.toml).
+# made once); a hung test fails after pytest-timeout's limit (pyproject.toml). Bytecode
+# is written even where PYTHONDONTWRITEBYTECODE is set: each of the suite's ~200
+# command-line runs would otherwise compile the package's sources again.
 test: $(STAMP) firmware-deps browser-deps
-	$(VENV)/bin/pytest -q -n auto --dist loadfile
+	env -u PYTHONDONTWRITEBYTECODE $(VENV)/bin/pytest -q -n auto --dist loadfile
 
 # The lowest versions pyproject.toml allows (uv's lowest-direct resolution) in their
 # own venv, and the tests marked floors (tests/conftest.py): is every floor true?
