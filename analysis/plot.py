@@ -129,11 +129,14 @@ def _shape_of(path: Path) -> str | None:
         return None
 
 
-def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int = 20) -> Path:
+def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int = 20,
+            dpi: int = 100) -> Path:
     """A trace as an animation: ``.gif`` (Pillow) or ``.mp4`` (ffmpeg, where installed).
 
-    At most ``max_frames`` frames (ticks are subsampled evenly); robots are
-    dots in their state's colour, the drone a cross; the first replicate.
+    At most ``max_frames`` frames (ticks are subsampled evenly), ``fps`` frames per
+    second, ``dpi`` pixels per inch of the one-column figure (100: 350 px square;
+    the figures' 200 dpi would make each frame four times dearer to encode); robots
+    are dots in their state's colour, the drone a cross; the first replicate.
     """
     import matplotlib.pyplot as plt
     from matplotlib import animation
@@ -192,10 +195,13 @@ def animate(path: str | Path, out: str | Path, max_frames: int = 300, fps: int =
             label.set_text(f"tick {t}")
             return robots, drone, label
 
-        anim = animation.FuncAnimation(fig, draw, frames=list(frames), blit=False)
         writer = animation.PillowWriter(fps=fps) if ext == ".gif" else animation.FFMpegWriter(fps=fps)
         with atomic_path(out) as tmp:
-            anim.save(tmp.with_suffix(ext), writer=writer)
+            # the writer's own loop draws each frame once (Animation.save draws it twice)
+            with writer.saving(fig, tmp.with_suffix(ext), dpi):
+                for t in frames:
+                    draw(t)
+                    writer.grab_frame()
             tmp.with_suffix(ext).replace(tmp)
         plt.close(fig)
     return out
