@@ -17,6 +17,9 @@ from heteroswarm.robots_firmware import protocol as pr
 from heteroswarm.robots_firmware.testing import SimulatedBoard
 
 KINDS = ("travel", "search", "turn", "lay", "fidelity", "follow")
+# decisions of each kind: the defaults 1000 (issue 4), the other parameter sets and the
+# seeds fewer (a float-float turn costs the simulated AVR ~30 ms of host CPU)
+OTHER, SEEDS = 60, 20
 
 
 def compare(link, rule_set, values, seed, per_kind, tmax=60, firmware_seed=None):
@@ -80,18 +83,19 @@ def results(firmware_build):
         "iant13 defaults": ("iant13", IANT13.defaults(), 101, 1000, 60),
         "cpfa7 defaults": ("cpfa7", CPFA7.defaults(), 202, 1000, 60),
         # a GA-like genome, and the bounds: the widest turns (SD up to 4 pi)
-        "iant13 random": ("iant13", IANT13.random(g), 303, 150, 60),
-        "cpfa7 random": ("cpfa7", CPFA7.random(g), 404, 150, 60),
+        "iant13 random": ("iant13", IANT13.random(g), 303, OTHER, 60),
+        "cpfa7 random": ("cpfa7", CPFA7.random(g), 404, OTHER, 60),
         "iant13 highs": ("iant13", np.where(np.arange(13) == IANT13.index("dirTimePow"), 0.01,
-                                            IANT13.highs), 505, 150, 4),
+                                            IANT13.highs), 505, OTHER, 4),
         "cpfa7 highs": ("cpfa7", CPFA7.highs * np.where(np.arange(7) == CPFA7.index(
-            "informedSearchCorrelationDecayRate"), 0.0, 1.0), 606, 150, 60),
+            "informedSearchCorrelationDecayRate"), 0.0, 1.0), 606, OTHER, 60),
         # 64-bit seeds (world.decision_seeds): above 2^32, above 2^63, the largest
-        "seed 2^32 + 5": ("iant13", IANT13.defaults(), 2**32 + 5, 50, 60),
-        "seed 2^63 + 12345": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, 50, 60),
-        "seed 2^64 - 1": ("iant13", IANT13.random(g), 2**64 - 1, 50, 60),
+        "seed 2^32 + 5": ("iant13", IANT13.defaults(), 2**32 + 5, SEEDS, 60),
+        "seed 2^63 + 12345": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, SEEDS, 60),
+        "seed 2^64 - 1": ("iant13", IANT13.random(g), 2**64 - 1, SEEDS, 60),
         # the firmware given only the low 32 bits of 2^63 + 12345
-        "seed 2^63 + 12345, low half": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, 50, 60, 12345),
+        "seed 2^63 + 12345, low half": ("cpfa7", CPFA7.defaults(), 2**63 + 12345, SEEDS, 60,
+                                        12345),
     }
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {k: pool.submit(run_case, *v) for k, v in cases.items()}
@@ -115,16 +119,16 @@ def test_thousand_decisions_of_each_kind_agree(results, case):
 def test_other_parameter_sets_agree(results, case):
     """A GA-like genome and the widest turning SDs agree as well."""
     for kind, (count, wrong, worst, _) in results[case].items():
-        assert count == 150 and wrong == 0, (kind, wrong)
+        assert count == OTHER and wrong == 0, (kind, wrong)
         assert worst < 1e-5, (kind, worst)
 
 
 @pytest.mark.parametrize("case", ["seed 2^32 + 5", "seed 2^63 + 12345", "seed 2^64 - 1"])
 def test_seeds_above_32_bits_decide_like_python(results, case):
-    """Seeded with a 64-bit number, the firmware makes 300 decisions exactly as
-    abm.rng.decision_stream(seed) makes them in Python."""
+    """Seeded with a 64-bit number, the firmware makes its decisions (SEEDS of each
+    kind) exactly as abm.rng.decision_stream(seed) makes them in Python."""
     for kind, (count, wrong, worst, _) in results[case].items():
-        assert count == 50 and wrong == 0, (kind, wrong)
+        assert count == SEEDS and wrong == 0, (kind, wrong)
         assert worst < 1e-6, (kind, worst)
 
 
