@@ -8,6 +8,12 @@ import signal
 import sys
 
 import pytest
+from hypothesis import settings
+
+# Hypothesis' 200 ms deadline is a wall-clock assertion, and the machines are shared
+# (a first call that compiles, or a loaded core, exceeds it): no test has one.
+settings.register_profile("heteroswarm", deadline=None)
+settings.load_profile("heteroswarm")
 
 #: The tests ``-m floors`` selects: together they use every dependency's API the
 #: toolkit relies on, at the lowest versions pyproject.toml allows.
