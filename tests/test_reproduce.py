@@ -77,9 +77,16 @@ def test_a_rerun_reuses_finished_experiments_and_another_seed_does_not(quick_run
     again = reproduce(out, QUICK, say=lambda s: None, progress=False)
     assert all(o.reused for o in again.outcomes.values())
     assert data() == before
+    # another seed over the same finished files (the quickest experiment's) is not reused
+    import shutil
+
+    for p in out.glob("fig8_scaling*"):
+        shutil.copy2(p, tmp_path / p.name)
+    same = reproduce(tmp_path, QUICK, say=lambda s: None, progress=False, only=["fig8_scaling"])
+    assert same.outcomes["fig8_scaling"].reused  # the copy alone is reusable
     other = reproduce(tmp_path, Settings(quick=True, seed=4, jobs=1), say=lambda s: None,
-                      progress=False, only=["fig1_collection"])
-    assert not other.outcomes["fig1_collection"].reused
+                      progress=False, only=["fig8_scaling"])
+    assert not other.outcomes["fig8_scaling"].reused
 
 
 def test_an_interrupted_reproduction_keeps_what_finished(tmp_path, monkeypatch):
