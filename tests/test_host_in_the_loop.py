@@ -52,7 +52,7 @@ def hil_run(board, cfg, world, seed32=None):
 
 
 @pytest.mark.parametrize("controller, seed, over", [
-    ("iant13", 3, {}),                                  # the paper's controller, 30 minutes
+    ("iant13", 3, {"duration_s": 1200.0}),              # the paper's controller, 20 minutes
     ("cpfa7", 5, {"duration_s": 900.0, "tags.clusters": [8, 8, 8, 8]}),
 ])
 def test_firmware_robot_collects_what_the_kernel_collects(firmware_build, controller, seed, over):

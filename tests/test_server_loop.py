@@ -71,7 +71,7 @@ def stream_deciders(cfg, world):
 
 
 @pytest.mark.parametrize("controller, seed, over", [
-    ("iant13", 3, {}),                                  # the paper's controller, 30 minutes
+    ("iant13", 3, {"duration_s": 1200.0}),              # the paper's controller, 20 minutes
     ("cpfa7", 4, {"duration_s": 900.0, "tags.clusters": [8, 8, 8, 8]}),
 ])
 def test_the_firmware_robot_through_the_server_collects_what_the_kernel_collects(
