@@ -27,7 +27,7 @@ demo: $(STAMP)
 
 # Both cores (pytest-xdist; a module's tests stay on one worker, so its fixtures are
 # made once); a hung test fails after pytest-timeout's limit (pyproject.toml). Bytecode
-# is written even where PYTHONDONTWRITEBYTECODE is set: each of the suite's ~200
+# is written even where PYTHONDONTWRITEBYTECODE is set: each of the suite's many
 # command-line runs would otherwise compile the package's sources again.
 test: $(STAMP) firmware-deps browser-deps
 	env -u PYTHONDONTWRITEBYTECODE $(VENV)/bin/pytest -q -n auto --dist loadfile
