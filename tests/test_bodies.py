@@ -11,7 +11,16 @@ from scipy.spatial.distance import pdist
 from shapely.geometry import LineString, Point
 
 from heteroswarm.abm.foraging.config import load_config
-from heteroswarm.abm.foraging.kernels.bodies import footbot_turn, iant_turn, neighbours, place_bodies
+from heteroswarm.abm.foraging.kernels.bodies import (
+    FOOTBOT_COS,
+    FOOTBOT_SIN,
+    footbot_angle,
+    footbot_turn,
+    iant_turn,
+    neighbours,
+    place_bodies,
+    sense_bodies,
+)
 from heteroswarm.abm.foraging.kernels.state import R_X, R_Y
 from heteroswarm.abm.foraging.simulate import simulate
 from heteroswarm.abm.foraging.world import build_world
@@ -83,10 +92,8 @@ def footbot_readings(cfg, offset):
 def kernel_turn(w, h=0.0):
     s, st = w.settings, w.state
     m = neighbours(s, w.rs, st.bodies, 0, (2 * s.body_r + s.sense_range) ** 2, st.scratch.ids)
-    for a in range(m):
-        j = st.scratch.ids[a]
-        st.scratch.bear[a] = math.atan2(w.rs[j, R_Y] - w.rs[0, R_Y], w.rs[j, R_X] - w.rs[0, R_X])
-    return footbot_turn(s, w.rs, 0, h, st.scratch.ids, m, st.scratch.bear, st.scratch.ring)
+    sense_bodies(s, w.rs, 0, m, st.scratch)
+    return footbot_turn(s, w.rs, 0, h, m, st.scratch)
 
 
 def test_head_on_the_foot_bot_turns_37_5_degrees():
@@ -118,6 +125,68 @@ def test_nothing_ahead_no_turn(offset):
     if offset == (1, 2):
         assert abs(footbot_readings(w.config, offset)) > 37.5
     assert kernel_turn(w) == 0.0
+
+
+def every_ray_vector(s, xy, h):
+    """The collision vector (vx, vy) of a foot-bot at ``xy[0]`` heading h among the
+    discs at ``xy[1:]`` (cells), casting all 24 rays against every disc: the formula
+    the kernel's fans must reproduce bit for bit (the reference's, written out)."""
+    x, y = float(xy[0][0]), float(xy[0][1])
+    ch, sh = math.cos(h), math.sin(h)
+    r2 = s.body_r * s.body_r
+    vx = vy = 0.0
+    for ca, sa in zip(FOOTBOT_COS, FOOTBOT_SIN):  # the sensors' angles, as the reference
+        ux, uy = ch * ca - sh * sa, sh * ca + ch * sa
+        px, py = x + s.body_r * ux, y + s.body_r * uy
+        best = -1.0
+        for cx, cy in xy[1:]:
+            fx, fy = px - float(cx), py - float(cy)
+            c = fx * fx + fy * fy - r2
+            b = fx * ux + fy * uy
+            t = 0.0 if c <= 0.0 else (-1.0 if b >= 0.0 or b * b - c < 0.0
+                                      else -b - math.sqrt(b * b - c))
+            if 0.0 <= t <= s.sense_range and (best < 0.0 or t < best):
+                best = t
+        if best >= 0.0:
+            d = best * s.cell_m
+            v = 1.0 if d < 0.009889556 else 0.0100527 / (d + 0.000163144)
+            vx += v * ca
+            vy += v * sa
+    return vx / 24, vy / 24
+
+
+def test_the_fans_of_rays_give_every_rays_collision_angle_exactly():
+    """The kernel casts each body only against the sensors within its fan
+    (asin(radius / distance) of its bearing); on 400 random crowds (up to 10 bodies
+    within reach, touching and overlapping ones included, any heading) its
+    collision angle equals, to the last bit, that of all 24 rays against every
+    body."""
+    w = build_world(load_config("cpfa-argos", {"robots.count": 11}), 0)
+    s, st = w.settings, w.state
+    reach = 2 * s.body_r + s.sense_range
+    rng = np.random.default_rng(18)
+    k = math.ceil(reach)
+    offsets = [(dx, dy) for dx in range(-k, k + 1) for dy in range(-k, k + 1)
+               if dx * dx + dy * dy <= reach * reach]
+    seen = 0
+    for _ in range(400):
+        m = int(rng.integers(1, 11))
+        pick = rng.choice(len(offsets), m, replace=False)
+        xy = [(60, 60)] + [(60 + offsets[i][0], 60 + offsets[i][1]) for i in pick]
+        for j in range(11):  # the robots not in this crowd wait far away
+            w.rs[j, R_X], w.rs[j, R_Y] = xy[j] if j <= m else (5 + 3 * j, 5)
+        place_bodies(s, w.rs, st.bodies)
+        h = float(rng.uniform(0.0, 2 * math.pi))
+        n = neighbours(s, w.rs, st.bodies, 0, reach * reach, st.scratch.ids)
+        assert n == m
+        sense_bodies(s, w.rs, 0, n, st.scratch)
+        angle, hit = footbot_angle(s, w.rs, 0, h, n, st.scratch)
+        vx, vy = every_ray_vector(s, xy, h)
+        assert hit == (vx != 0.0 or vy != 0.0)
+        if hit:
+            assert angle == math.atan2(vy, vx) * 180.0 / math.pi
+            seen += 1
+    assert seen > 300
 
 
 def test_the_iant_turns_right_until_60_cm_are_clear():

@@ -436,7 +436,8 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
                     drone=np.zeros((tt, 2), np.float32)),
         scratch=Scratch(gains=np.zeros(8),
                         ids=np.zeros(max(len(piles), ntags, nrob, 1), np.int64),
-                        ring=np.zeros(FOOTBOT_SENSORS), bear=np.zeros(max(nrob, 1))),
+                        ring=np.zeros(FOOTBOT_SENSORS), rays=np.zeros((4, FOOTBOT_SENSORS)),
+                        bear=np.zeros(max(nrob, 1)), half=np.zeros(max(nrob, 1))),
         wrng=streams_array([stream_from_seedseq(child(root, 1))]),
     )
     state.server.counters[C_REPORTS_LEFT] = len(piles) * s.max_reports

@@ -62,6 +62,12 @@ FOOTBOT_STEP = 2.0 * math.pi / 24.0
 #: Each sensor's direction in the robot's frame.
 FOOTBOT_COS = tuple(math.cos(FOOTBOT_START + k * FOOTBOT_STEP) for k in range(FOOTBOT_SENSORS))
 FOOTBOT_SIN = tuple(math.sin(FOOTBOT_START + k * FOOTBOT_STEP) for k in range(FOOTBOT_SENSORS))
+#: The same as arrays (a kernel indexing a global tuple by a variable rebuilds it).
+RING_COS = np.array(FOOTBOT_COS)
+RING_SIN = np.array(FOOTBOT_SIN)
+#: Added to a body's fan (rad): far above the rounding of the bearing and the ray's
+#: arithmetic, so a ray the float test would count is never left out.
+FAN_MARGIN = 1e-7
 #: GoStraightAngleRangeInDegrees = [-37.5, 37.5] (BaseController.cpp:34).
 GO_STRAIGHT_DEG = 37.5
 #: Turns away in a row before a foot-bot boxed in on every side gives up for this action
@@ -258,51 +264,75 @@ def ray_hit(s, ints, ids, m, p, u, reach):
 
 
 @kernel
-def footbot_angle(s, ints, ids, m, bear, r, h, ring):
-    """The collision vector of robot r heading h (rad) among the bodies ``ids[:m]``: its
-    angle in the robot's frame (degrees, (-180, 180]) and whether it is not zero.
+def sense_bodies(s, ints, r, m, sc):
+    """What robot r's proximity ring needs of the bodies ``sc.ids[:m]`` while they
+    stay put (its turns away): each one's bearing (rad, world frame) in ``sc.bear``
+    and, in ``sc.half``, the half-width (rad) of the fan of directions from r's
+    centre that meet its disc, asin(body_r / distance) plus a margin (pi if r's
+    centre is inside it): a radial ray outside the fan cannot meet the disc."""
+    x = float(ints[r, R_X])
+    y = float(ints[r, R_Y])
+    for a in range(m):
+        j = sc.ids[a]
+        dx = float(ints[j, R_X]) - x
+        dy = float(ints[j, R_Y]) - y
+        sc.bear[a] = math.atan2(dy, dx)
+        d = math.sqrt(dx * dx + dy * dy)
+        sc.half[a] = math.pi if d <= s.body_r else math.asin(s.body_r / d) + FAN_MARGIN
 
-    The sensors' rays are radial from the robot's centre, so those that meet a
-    disc are a run of neighbours around the disc's bearing: each body is
-    tested from the sensor nearest its bearing outwards until a ray misses it.
-    ``bear`` holds each body's bearing (rad, world frame); ``ring`` (float64[24]
-    scratch) keeps each sensor's nearest hit.
+
+@kernel
+def footbot_angle(s, ints, r, h, m, sc):
+    """The collision vector of robot r heading h (rad) among the bodies ``sc.ids[:m]``
+    (:func:`sense_bodies` done): its angle in the robot's frame (degrees, (-180, 180])
+    and whether it is not zero.
+
+    Each sensor's ray (origin and direction, world frame) is computed once in
+    ``sc.rays``; each body is cast against the sensors whose angle lies within its
+    fan (``sc.half``) of its bearing, the others cannot meet it. ``sc.ring`` keeps
+    each sensor's nearest hit.
     """
     x = float(ints[r, R_X])
     y = float(ints[r, R_Y])
     ch = math.cos(h)
     sh = math.sin(h)
     r2 = s.body_r * s.body_r
-    ring[:] = -1.0
+    ring, rays = sc.ring, sc.rays
+    for k in range(FOOTBOT_SENSORS):
+        ca = RING_COS[k]
+        sa = RING_SIN[k]
+        ux = ch * ca - sh * sa  # the sensor's direction, h + its angle
+        uy = sh * ca + ch * sa
+        rays[0, k] = x + s.body_r * ux
+        rays[1, k] = y + s.body_r * uy
+        rays[2, k] = ux
+        rays[3, k] = uy
+        ring[k] = -1.0
     for a in range(m):
-        j = ids[a]
+        j = sc.ids[a]
         cx = float(ints[j, R_X])
         cy = float(ints[j, R_Y])
-        rel = signed_angle(bear[a] - h)
-        k0 = np.int64(math.floor((rel - FOOTBOT_START) / FOOTBOT_STEP + 0.5)) % FOOTBOT_SENSORS
-        for side in range(2):
-            hits = 0
-            for i in range(side, FOOTBOT_SENSORS // 2 + 1):  # the nearest one once
-                k = (k0 + i if side == 0 else k0 - i) % FOOTBOT_SENSORS
-                ca = FOOTBOT_COS[k]
-                sa = FOOTBOT_SIN[k]
-                ux = ch * ca - sh * sa  # the sensor's direction, h + its angle
-                uy = sh * ca + ch * sa
-                t = ray_to_disc(x + s.body_r * ux, y + s.body_r * uy, ux, uy, cx, cy, r2)
-                if t < 0.0 or t > s.sense_range:
-                    break
-                hits += 1
-                if ring[k] < 0.0 or t < ring[k]:
-                    ring[k] = t
-            if side == 0 and hits == 0:
-                break  # the nearest sensor misses: they all do
+        w = sc.half[a]
+        if w >= math.pi:
+            lo = 0
+            hi = FOOTBOT_SENSORS - 1
+        else:
+            rel = signed_angle(sc.bear[a] - h)
+            lo = np.int64(math.ceil((rel - w - FOOTBOT_START) / FOOTBOT_STEP))
+            hi = min(np.int64(math.floor((rel + w - FOOTBOT_START) / FOOTBOT_STEP)),
+                     lo + FOOTBOT_SENSORS - 1)
+        for i in range(lo, hi + 1):
+            k = i % FOOTBOT_SENSORS
+            t = ray_to_disc(rays[0, k], rays[1, k], rays[2, k], rays[3, k], cx, cy, r2)
+            if 0.0 <= t <= s.sense_range and (ring[k] < 0.0 or t < ring[k]):
+                ring[k] = t
     vx = 0.0
     vy = 0.0
     for k in range(FOOTBOT_SENSORS):
         if ring[k] >= 0.0:
             v = footbot_reading(ring[k] * s.cell_m)
-            vx += v * FOOTBOT_COS[k]
-            vy += v * FOOTBOT_SIN[k]
+            vx += v * RING_COS[k]
+            vy += v * RING_SIN[k]
     vx /= FOOTBOT_SENSORS
     vy /= FOOTBOT_SENSORS
     if vx == 0.0 and vy == 0.0:
@@ -311,11 +341,12 @@ def footbot_angle(s, ints, ids, m, bear, r, h, ring):
 
 
 @kernel
-def footbot_turn(s, ints, r, h, ids, m, bear, ring):
+def footbot_turn(s, ints, r, h, m, sc):
     """CollisionDetection for robot r about to move along heading h among the bodies
-    ``ids[:m]`` (bearings ``bear``): the turn (rad, counter-clockwise positive) away
-    from something ahead, or 0 if nothing is ahead within GoStraightAngleRange."""
-    angle, seen = footbot_angle(s, ints, ids, m, bear, r, h, ring)
+    ``sc.ids[:m]`` (:func:`sense_bodies` done): the turn (rad, counter-clockwise
+    positive) away from something ahead, or 0 if nothing is ahead within
+    GoStraightAngleRange."""
+    angle, seen = footbot_angle(s, ints, r, h, m, sc)
     if not seen or angle < -GO_STRAIGHT_DEG or angle > GO_STRAIGHT_DEG:
         return 0.0
     if angle <= 0.0:  # SetLeftTurn(37.5 - collisionAngle)
@@ -335,12 +366,8 @@ def footbot_avoid(s, rb, bd, r, h, sc):
     m = neighbours(s, ints, bd, r, reach * reach, sc.ids)
     if m == 0:
         return np.int64(-1)
-    x = float(ints[r, R_X])
-    y = float(ints[r, R_Y])
-    for a in range(m):  # the bodies stay put while r turns
-        j = sc.ids[a]
-        sc.bear[a] = math.atan2(float(ints[j, R_Y]) - y, float(ints[j, R_X]) - x)
-    d = footbot_turn(s, ints, r, h, sc.ids, m, sc.bear, sc.ring)
+    sense_bodies(s, ints, r, m, sc)  # the bodies stay put while r turns
+    d = footbot_turn(s, ints, r, h, m, sc)
     if d == 0.0:
         return np.int64(-1)
     cost = np.int64(0)
@@ -348,7 +375,7 @@ def footbot_avoid(s, rb, bd, r, h, sc):
     while d != 0.0 and k < FOOTBOT_TURNS:
         h = wrap_angle(h + d)
         cost += turn_cost(abs(d), s.turn_chunk, s.pass_cost, s.rad_cost)
-        d = footbot_turn(s, ints, r, h, sc.ids, m, sc.bear, sc.ring)
+        d = footbot_turn(s, ints, r, h, m, sc)
         k += 1
     set_heading(rb.floats, r, h)
     if d == 0.0:

@@ -254,7 +254,9 @@ class Scratch(NamedTuple):
     gains: np.ndarray  # float64[8]: a goal step's gain per neighbour
     ids: np.ndarray  # int64[max(M, n_tags, R, 1)]: candidates of a drone look or a pickup
     ring: np.ndarray  # float64[24]: the foot-bot's nearest hit per proximity sensor
-    bear: np.ndarray  # float64[max(R, 1)]: bearings of the bodies near a foot-bot
+    rays: np.ndarray  # float64[4, 24]: each sensor's ray: origin x, y, direction x, y (cells)
+    bear: np.ndarray  # float64[max(R, 1)]: bearings of the bodies near a foot-bot (rad)
+    half: np.ndarray  # float64[max(R, 1)]: the half-width of each one's fan of rays (rad)
 
 
 class State(NamedTuple):
