@@ -15,13 +15,14 @@ from heteroswarm.abm.foraging.kernels.bodies import (
     FOOTBOT_COS,
     FOOTBOT_SIN,
     footbot_angle,
+    footbot_avoid,
     footbot_turn,
     iant_turn,
     neighbours,
     place_bodies,
     sense_bodies,
 )
-from heteroswarm.abm.foraging.kernels.state import R_X, R_Y
+from heteroswarm.abm.foraging.kernels.state import F_HEADING, R_MEMO_COST, R_MEMO_SEEN, R_X, R_Y
 from heteroswarm.abm.foraging.simulate import simulate
 from heteroswarm.abm.foraging.world import build_world
 
@@ -92,7 +93,7 @@ def footbot_readings(cfg, offset):
 def kernel_turn(w, h=0.0):
     s, st = w.settings, w.state
     m = neighbours(s, w.rs, st.bodies, 0, (2 * s.body_r + s.sense_range) ** 2, st.scratch.ids)
-    sense_bodies(s, w.rs, 0, m, st.scratch)
+    sense_bodies(s, w.rs, st.bodies, 0, m, st.scratch)
     return footbot_turn(s, w.rs, 0, h, m, st.scratch)
 
 
@@ -179,7 +180,7 @@ def test_the_fans_of_rays_give_every_rays_collision_angle_exactly():
         h = float(rng.uniform(0.0, 2 * math.pi))
         n = neighbours(s, w.rs, st.bodies, 0, reach * reach, st.scratch.ids)
         assert n == m
-        sense_bodies(s, w.rs, 0, n, st.scratch)
+        sense_bodies(s, w.rs, st.bodies, 0, n, st.scratch)
         angle, hit = footbot_angle(s, w.rs, 0, h, n, st.scratch)
         vx, vy = every_ray_vector(s, xy, h)
         assert hit == (vx != 0.0 or vy != 0.0)
@@ -187,6 +188,42 @@ def test_the_fans_of_rays_give_every_rays_collision_angle_exactly():
             assert angle == math.atan2(vy, vx) * 180.0 / math.pi
             seen += 1
     assert seen > 300
+
+
+def test_a_boxed_in_foot_bot_repeats_its_turns_only_while_nothing_it_senses_moved():
+    """CollisionDetection is a function of the robot's cell, its heading and the cells
+    of the bodies within reach: a robot that meets exactly the same again takes its
+    last turns from its memo (seen here by planting a marker in the memo's time),
+    and any change (a body one cell over, another heading, another cell of its own)
+    makes it sense again, with what sensing afresh gives."""
+    crowd = [(3, 0), (3, 1), (3, -1), (2, 2), (2, -2), (0, 3), (0, -3), (-3, 0)]
+    w = build_world(load_config("cpfa-argos", {"robots.count": 9}), 0)
+    s, st = w.settings, w.state
+
+    def avoid(h, others=crowd, me=(60, 60)):
+        w.rs[0, R_X], w.rs[0, R_Y] = me
+        for j, (dx, dy) in enumerate(others, start=1):
+            w.rs[j, R_X], w.rs[j, R_Y] = 60 + dx, 60 + dy
+        place_bodies(s, w.rs, st.bodies)
+        c = footbot_avoid(s, st.robots, st.bodies, 0, h, st.scratch)
+        return c, w.rs[0, R_X], w.rs[0, R_Y], st.robots.floats[0, F_HEADING]
+
+    def fresh(h, others=crowd, me=(60, 60)):
+        w.rs[0, R_MEMO_SEEN] = -1  # nothing kept
+        return avoid(h, others, me)
+
+    first = avoid(0.1)
+    assert first[0] > 0  # it turned
+    w.rs[0, R_MEMO_COST] = 777_777
+    assert avoid(0.1)[0] == 777_777  # the very same: from the memo
+    assert fresh(0.1) == first
+    for others, me, h in [(crowd[:-1] + [(-3, 1)], (60, 60), 0.1), (crowd, (60, 60), 0.2),
+                          ([(dx - 1, dy) for dx, dy in crowd], (59, 60), 0.1)]:
+        avoid(0.1)
+        w.rs[0, R_MEMO_COST] = 777_777
+        got = avoid(h, others, me)
+        assert got[0] != 777_777
+        assert fresh(h, others, me) == got
 
 
 def test_the_iant_turns_right_until_60_cm_are_clear():

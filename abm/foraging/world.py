@@ -19,7 +19,7 @@ import numpy as np
 
 from heteroswarm.abm.errors import ConfigError
 from heteroswarm.abm.foraging.config import Config
-from heteroswarm.abm.foraging.kernels.bodies import FOOTBOT_SENSORS, place_bodies
+from heteroswarm.abm.foraging.kernels.bodies import FOOTBOT_SENSORS, fill_fans, place_bodies
 from heteroswarm.abm.foraging.kernels.buckets import fill_buckets
 from heteroswarm.abm.foraging.kernels.foraging import first_targets
 from heteroswarm.abm.foraging.kernels.state import (
@@ -40,6 +40,7 @@ from heteroswarm.abm.foraging.kernels.state import (
     N_ROBOT_FCOLS,
     N_TRACE_COLS,
     R_CARRY,
+    R_MEMO_SEEN,
     R_NEIGH,
     R_PICKED,
     R_STATE,
@@ -401,6 +402,7 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     rs[:, R_CARRY] = -1
     rs[:, R_NEIGH] = -1
     rs[:, R_PICKED] = -1
+    rs[:, R_MEMO_SEEN] = -1
     rf = np.zeros((nrob, N_ROBOT_FCOLS))
     rf[:, F_COS] = 1.0
     ntags = len(layout.x)
@@ -419,6 +421,7 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     dstate[DR_X], dstate[DR_Y] = plan.path[0]
     tt = s.ticks if trace else 0
     nb = s.rnbx * s.rnby if s.bodies else 0
+    fan_k = math.floor(2.0 * s.body_r + s.sense_range) if s.bodies else 0  # bodies within reach
     state = State(
         robots=Robots(ints=rs, floats=rf,
                       rng=streams_array([decision_stream(int(x)) for x in seeds])),
@@ -431,7 +434,8 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
         drone=Drone(path=plan.path, seg_len=plan.seg_len, state=dstate, roundels=roundels,
                     reports=np.zeros(len(piles), np.int64), bstart=bstart, bitems=bitems),
         bodies=Bodies(head=np.full(nb, -1, np.int64), next=np.full(nrob, -1, np.int64),
-                      prev=np.full(nrob, -1, np.int64), bucket=np.zeros(nrob, np.int64)),
+                      prev=np.full(nrob, -1, np.int64), bucket=np.zeros(nrob, np.int64),
+                      fan=np.zeros((2, 2 * fan_k + 1, 2 * fan_k + 1))),
         trace=Trace(robots=np.zeros((tt, nrob, N_TRACE_COLS), np.int32),
                     drone=np.zeros((tt, 2), np.float32)),
         scratch=Scratch(gains=np.zeros(8),
@@ -443,6 +447,7 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
     state.server.counters[C_REPORTS_LEFT] = len(piles) * s.max_reports
     if s.bodies:
         place_bodies(s, rs, state.bodies)
+        fill_fans(s, state.bodies.fan)
     first_targets(s, rs, state.wrng)
     return World(config=config, settings=s, params=plan.params.copy(), state=state,
                  layout=layout, roundel_piles=piles, decision_seeds=seeds,

@@ -48,8 +48,15 @@ from heteroswarm.abm.foraging.kernels.state import (
     AVOID_FOOTBOT,
     F_COS,
     F_HEADING,
+    F_MEMO_IN,
+    F_MEMO_OUT,
     F_SIN,
     R_AVOID,
+    R_MEMO_COST,
+    R_MEMO_SEEN,
+    R_MEMO_STEP,
+    R_MEMO_X,
+    R_MEMO_Y,
     R_X,
     R_Y,
 )
@@ -263,22 +270,53 @@ def ray_hit(s, ints, ids, m, p, u, reach):
     return best
 
 
+@kernel(inline="always")
+def fan_of(body_r, dx, dy):
+    """A body at offset (dx, dy) cells from a foot-bot's centre: its bearing (rad,
+    world frame) and the half-width (rad) of the fan of directions from the centre
+    that meet its disc, asin(body_r / distance) plus a margin (pi if the centre is
+    inside it): a radial ray outside the fan cannot meet the disc."""
+    d = math.sqrt(dx * dx + dy * dy)
+    half = math.pi if d <= body_r else math.asin(body_r / d) + FAN_MARGIN
+    return math.atan2(dy, dx), half
+
+
 @kernel
-def sense_bodies(s, ints, r, m, sc):
+def fill_fans(s, fan):
+    """:func:`fan_of` for every offset within the sensing reach's whole cells K, in
+    ``fan`` (float64[2, 2K + 1, 2K + 1], indexed [dy + K, dx + K]): positions are
+    cells, so a body's bearing and fan are looked up, not worked out."""
+    k = (fan.shape[1] - 1) // 2
+    for dy in range(-k, k + 1):
+        for dx in range(-k, k + 1):
+            b, w = fan_of(s.body_r, float(dx), float(dy))
+            fan[0, dy + k, dx + k] = b
+            fan[1, dy + k, dx + k] = w
+
+
+@kernel
+def sense_bodies(s, ints, bd, r, m, sc):
     """What robot r's proximity ring needs of the bodies ``sc.ids[:m]`` while they
-    stay put (its turns away): each one's bearing (rad, world frame) in ``sc.bear``
-    and, in ``sc.half``, the half-width (rad) of the fan of directions from r's
-    centre that meet its disc, asin(body_r / distance) plus a margin (pi if r's
-    centre is inside it): a radial ray outside the fan cannot meet the disc."""
-    x = float(ints[r, R_X])
-    y = float(ints[r, R_Y])
+    stay put (its turns away): each one's bearing (rad) in ``sc.bear`` and its fan's
+    half-width in ``sc.half`` (:func:`fan_of`, from ``bd.fan``). Returns the offsets
+    as bits (:data:`~.state.R_MEMO_SEEN`), or -1 if they do not fit in 63."""
+    x = ints[r, R_X]
+    y = ints[r, R_Y]
+    k = (bd.fan.shape[1] - 1) // 2
+    seen = np.int64(0) if 2 * k + 1 <= 7 else np.int64(-1)
     for a in range(m):
         j = sc.ids[a]
-        dx = float(ints[j, R_X]) - x
-        dy = float(ints[j, R_Y]) - y
-        sc.bear[a] = math.atan2(dy, dx)
-        d = math.sqrt(dx * dx + dy * dy)
-        sc.half[a] = math.pi if d <= s.body_r else math.asin(s.body_r / d) + FAN_MARGIN
+        dx = ints[j, R_X] - x
+        dy = ints[j, R_Y] - y
+        if -k <= dx <= k and -k <= dy <= k:
+            sc.bear[a] = bd.fan[0, dy + k, dx + k]
+            sc.half[a] = bd.fan[1, dy + k, dx + k]
+            if seen >= 0:
+                seen |= np.int64(1) << ((dy + k) * (2 * k + 1) + dx + k)
+        else:  # beyond the table (not within reach): worked out
+            sc.bear[a], sc.half[a] = fan_of(s.body_r, float(dx), float(dy))
+            seen = np.int64(-1)
+    return seen
 
 
 @kernel
@@ -360,26 +398,51 @@ def footbot_avoid(s, rb, bd, r, h, sc):
     is ahead, else the time of its turns away. CollisionDetection runs at every
     control step, the turn's too: the robot turns away until nothing is ahead
     (at most FOOTBOT_TURNS times), then steps one cell (whose time the caller
-    counts)."""
+    counts).
+
+    The turns are a function of r's cell, h and the cells of the bodies within
+    reach, nothing else: a robot that meets the very same (a boxed-in robot,
+    its goal's direction unchanged, nothing near it moved) repeats its last
+    turns from its memo (``R_MEMO_*``) instead of sensing again."""
     ints = rb.ints
     reach = 2.0 * s.body_r + s.sense_range
     m = neighbours(s, ints, bd, r, reach * reach, sc.ids)
     if m == 0:
         return np.int64(-1)
-    sense_bodies(s, ints, r, m, sc)  # the bodies stay put while r turns
+    seen = sense_bodies(s, ints, bd, r, m, sc)  # the bodies stay put while r turns
+    floats = rb.floats
+    x = ints[r, R_X]
+    y = ints[r, R_Y]
+    if (seen >= 0 and ints[r, R_MEMO_SEEN] == seen and ints[r, R_MEMO_X] == x
+            and ints[r, R_MEMO_Y] == y and floats[r, F_MEMO_IN] == h):
+        cost = ints[r, R_MEMO_COST]
+        if cost >= 0:
+            set_heading(floats, r, floats[r, F_MEMO_OUT])
+            if ints[r, R_MEMO_STEP] == 1:
+                step_ahead(s, rb, bd, r)
+        return cost
+    h0 = h
+    cost = np.int64(-1)
     d = footbot_turn(s, ints, r, h, m, sc)
-    if d == 0.0:
-        return np.int64(-1)
-    cost = np.int64(0)
-    k = 0
-    while d != 0.0 and k < FOOTBOT_TURNS:
-        h = wrap_angle(h + d)
-        cost += turn_cost(abs(d), s.turn_chunk, s.pass_cost, s.rad_cost)
-        d = footbot_turn(s, ints, r, h, m, sc)
-        k += 1
-    set_heading(rb.floats, r, h)
-    if d == 0.0:
-        step_ahead(s, rb, bd, r)
+    if d != 0.0:
+        cost = np.int64(0)
+        k = 0
+        while d != 0.0 and k < FOOTBOT_TURNS:
+            h = wrap_angle(h + d)
+            cost += turn_cost(abs(d), s.turn_chunk, s.pass_cost, s.rad_cost)
+            d = footbot_turn(s, ints, r, h, m, sc)
+            k += 1
+    ints[r, R_MEMO_X] = x
+    ints[r, R_MEMO_Y] = y
+    ints[r, R_MEMO_SEEN] = seen
+    ints[r, R_MEMO_COST] = cost
+    ints[r, R_MEMO_STEP] = 1 if d == 0.0 else 0
+    floats[r, F_MEMO_IN] = h0
+    floats[r, F_MEMO_OUT] = h
+    if cost >= 0:
+        set_heading(floats, r, h)
+        if d == 0.0:
+            step_ahead(s, rb, bd, r)
     return cost
 
 

@@ -54,14 +54,26 @@ R_CHECK = 13  # travel time since the last give-up check (FP_ONE units)
 R_SINCE_LOC = 14  # search steps since the last re-localisation
 R_PICKED = 15  # tick the carried tag was picked up, or -1
 R_AVOID = 16  # cells left of an avoidance drive along the heading (iant avoidance)
-N_ROBOT_COLS = 17
+# A foot-bot's memo of its last CollisionDetection: what it saw (its cell, the
+# offsets of the bodies within reach as bits) and what it did (the turns' time or
+# -1, whether it then stepped); F_MEMO_IN and F_MEMO_OUT hold its heading before
+# and after. (In the robots' arrays, not arrays of their own: the out-of-line search
+# step takes its bundles by value, every array some ten machine words.)
+R_MEMO_X = 17
+R_MEMO_Y = 18
+R_MEMO_SEEN = 19  # bit (dy + K) (2K + 1) + dx + K for each body; -1: nothing kept
+R_MEMO_COST = 20
+R_MEMO_STEP = 21
+N_ROBOT_COLS = 22
 
 # Columns of the robot float state, float64[R, N_ROBOT_FCOLS]: the heading
 # and its cosine and sine, computed once whenever the heading changes.
 F_HEADING = 0  # rad
 F_COS = 1
 F_SIN = 2
-N_ROBOT_FCOLS = 3
+F_MEMO_IN = 3  # rad
+F_MEMO_OUT = 4
+N_ROBOT_FCOLS = 5
 
 # Columns of the pheromone list, int64[cap, N_PH_COLS] (+ float64[cap] weights).
 P_X = 0
@@ -218,6 +230,9 @@ class Bodies(NamedTuple):
     next: np.ndarray  # int64[R]: the next robot in its bucket, or -1
     prev: np.ndarray  # int64[R]: the previous one, or -1
     bucket: np.ndarray  # int64[R]: the bucket each robot is in
+    # bearing and fan half-width (rad) of a body at offset (dx, dy), index [dy + K, dx + K],
+    # K the sensing reach in whole cells
+    fan: np.ndarray  # float64[2, 2K + 1, 2K + 1]
 
 
 class Server(NamedTuple):
