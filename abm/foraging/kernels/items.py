@@ -101,7 +101,7 @@ def argos_take(s, rb, tags, ids, r, k, tick, wrng):
     carry_home(s, ints, r, k, n, tick, (x, y), wrng)
 
 
-@kernel
+@kernel(inline="always")
 def argos_look(s, rb, tags, ids, r, tick, wrng):
     """SetHoldingFood at robot r's position: True if it found (and took) an item."""
     m = items_within(s, tags, float(rb.ints[r, R_X]), float(rb.ints[r, R_Y]), s.pickup_tol2, ids)
