@@ -69,7 +69,7 @@ FOOTBOT_STEP = 2.0 * math.pi / 24.0
 #: Each sensor's direction in the robot's frame.
 FOOTBOT_COS = tuple(math.cos(FOOTBOT_START + k * FOOTBOT_STEP) for k in range(FOOTBOT_SENSORS))
 FOOTBOT_SIN = tuple(math.sin(FOOTBOT_START + k * FOOTBOT_STEP) for k in range(FOOTBOT_SENSORS))
-#: The same as arrays (a kernel indexing a global tuple by a variable rebuilds it).
+#: The same as arrays: indexed by a variable, they were measured faster than the tuples.
 RING_COS = np.array(FOOTBOT_COS)
 RING_SIN = np.array(FOOTBOT_SIN)
 #: Added to a body's fan (rad): far above the rounding of the bearing and the ray's
