@@ -128,7 +128,7 @@ def new_search_goal(af, ai, k, i, s, g, astreams):
     ai[k, GOAL_TIMER] = int(math.ceil(3.0 * length / (s.sensor_vmax * s.dt)))
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def search_law(af, ai, k, i, s, g, astreams):
     """The search law: a spring toward the current goal, drawing a new one when there
     is none, it is reached or its timer ran out (m/s^2, undamped)."""
@@ -146,7 +146,7 @@ def search_law(af, ai, k, i, s, g, astreams):
     return ks * (af[i, X] + af[k, GOX] - x), ks * (af[i, Y] + af[k, GOY] - y)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def pursuit_law(af, ev, k, s, g):
     """Eq. (purs): sensor k closes on the evader, aiming its field of view's centroid at
     it while it is in the far half, its own position when near or out of view."""
@@ -161,7 +161,7 @@ def pursuit_law(af, ev, k, s, g):
     return ap * (ev[E_X] - (x + mid * af[k, CT])), ap * (ev[E_Y] - (y + mid * af[k, ST]))
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def manipulation_law(af, k, s, g):
     """Eq. (manipulate): manipulator k takes its end effector (reach ahead) to D."""
     am = g[G_MANIP]
@@ -191,7 +191,7 @@ def out_of_interference(af, k, i, s, ks):
     return ux, uy
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def leaf_law(af, ai, ev, k, s, g, astreams):
     """Mode and planar law u (m/s^2) of ground agent k (eqs. sensd, mand, purs,
     manipulate; search and QoS as documented). The spring, search and QoS laws are
@@ -250,7 +250,7 @@ def leaf_law(af, ai, ev, k, s, g, astreams):
     return ux - ds * vx, uy - ds * vy
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def hub_law(af, ai, b, s, g, bx, by, gg_start, gg_items, leaf_start, leaf_items):
     """Mode and law u (m/s^2) of relay b: follower mode toward its farthest agent in
     (R_eps, R_leaf) (eq. purc, with damping), else eq. (spring)."""
@@ -291,7 +291,7 @@ def virtual_velocity(vx, vy, ux, uy, dt, vmax):
     return wx, wy
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def bicycle_command(af, ai, a, wx, wy, vmax, s, kh):
     """(v, gamma_d) of bicycle a tracking the planar velocity w: the map of
     :func:`planar_to_bicycle`, or, during a reversing manoeuvre, back up at

@@ -139,7 +139,7 @@ def ground_feasible(x, y, ex, ey, disks, nd, band, segs, cand, nc, req2):
     return clear_path(x, y, ex, ey, segs, cand, nc, req2)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def qos_allows(a, ex, ey, check, t, s, st, sc, stay):
     """The QoS constraint on agent a's end of step e: a ground agent (``check`` 1) keeps a
     predicted SINR of T + margin or no lower than ``stay`` (its SINR if it stayed; a
@@ -162,7 +162,7 @@ def qos_allows(a, ex, ey, check, t, s, st, sc, stay):
     return relay_move_holds(a, ex, ey, t, s, st, sc), stay
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def ground_move(af, a, v, disks, nd, band, segs, cand, nc, req2, s, check, t, st, sc):
     """Write agent a's feasible end of step (NX, NY, NTH, NV) for commanded speed v;
     returns the fraction of v taken (SPEED_TRIES: negative for the escape, 0 to stop).
@@ -217,7 +217,7 @@ def after_move(ai, a, f, v, s, counters):
         ai[a, REVERSE] = 0 if v < 0.0 else int(math.ceil(REVERSE_S / s.dt))
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def hub_disks(af, b, s, bx, by, gg_start, gg_items, leaf_start, leaf_items, disks):
     """The connectivity disks of relay b (see the module docstring); returns how many."""
     nh = s.n_hub
@@ -245,7 +245,7 @@ def hub_disks(af, b, s, bx, by, gg_start, gg_items, leaf_start, leaf_items, disk
     return nd
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def move_holonomic(af, b, ux, uy, s, disks, nd, segs, cand, nc, req2):
     """A holonomic relay's next position (NX, NY): the double integrator's step
     (acceleration and speed caps), projected into its connectivity disks and cut short
@@ -275,7 +275,7 @@ def move_holonomic(af, b, ux, uy, s, disks, nd, segs, cand, nc, req2):
     return sp > 0.0
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def relay_qos_cut(b, t, s, st, sc, segs, cand, nc, req2):
     """Shorten holonomic relay b's step (NX, NY) until the QoS constraint holds: the
     step itself, then halves of it down to 1/16 (each still clear of the edges), else
@@ -389,7 +389,7 @@ def hold_still(af, k):
     af[k, NVY] = 0.0
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def leaf_disk(af, k, i, s, disks):
     """Ground agent k's link disk B(p, R_leaf - eps) about p = x_i + (eps / R)(x_k - x_i)
     (i its relay) into ``disks[0]``."""
@@ -399,7 +399,7 @@ def leaf_disk(af, k, i, s, disks):
     disks[0, 2] = s.r_leaf - s.eps - 0.5 * RADIUS_TOL * s.r_leaf
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def leaf_band(af, ai, k, i, s):
     """The band (bx, by, rin, rout) of Corollary 1 that ground agent k keeps to: a
     search-mode agent inside it; rin = -1 (none) otherwise."""

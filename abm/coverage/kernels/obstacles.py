@@ -12,7 +12,7 @@ from heteroswarm.abm.coverage.kernels.geometry import motion_hit, point_segment_
 from heteroswarm.abm.coverage.kernels.sensing import ray_fan, repulsion
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def seg_candidates(x, y, s, sg_start, sg_items, walls_only, cand):
     """Segments within laser range of the grid cell holding (x, y), into ``cand``;
     returns how many. Walls are rows 0-3 of the segment array."""
@@ -75,7 +75,7 @@ def line_filter(x, y, tx, ty, segs, cand, nc, req2):
     return 0.0
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def obstacle_accel(x, y, c0, s0, s, eta, fan, segs, cand, nc):
     """Repulsion of eq. (conob) sensed by the ray fan of an agent at (x, y) with heading
     cosine and sine (c0, s0) (m/s^2)."""

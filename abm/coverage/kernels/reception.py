@@ -18,7 +18,7 @@ from heteroswarm.abm.coverage.kernels.radio import (
 from heteroswarm.abm.coverage.kernels.state import PARENT, PX, PY, QOS_CONSTRAINT, SINR, X, Y
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def link_relays(k, s, af, ai, rg_start, rg_items, hubs):
     """The relays whose links receiver k hears: its own and those within R_s of it,
     ascending, into ``hubs`` (from the radio grid's buckets); returns how many, as a
@@ -145,7 +145,7 @@ def radio_step(t, s, st, sc):
                             if sc.iso[r] == 1 else -1.0)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def reach_distance(p, a, add, dx, dy, s):
     """Squared distance from its relay within which an isolated receiver (one no relay
     can bring interference to within a step: :func:`link_relays`) keeps SINR >= T +
@@ -168,7 +168,7 @@ def reach_distance(p, a, add, dx, dy, s):
     return lim * lim
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def link_gain(dx, dy, j, r, t, s, shadow, shadow_step):
     """(a, s) of the link from relay j to receiver r at offset (dx, dy) (m): received power
     = P_j a + s, with the link's shadowing of this step (its median, 0 dB, for a link the
@@ -224,7 +224,7 @@ def interference_at(k, ex, ey, t, s, st, sc):
     return tot
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def predicted_sinr(k, ex, ey, t, s, st, sc):
     """SINR (linear) receiver k would have at (ex, ey), served by its relay (see
     :func:`interference_at`)."""
@@ -234,7 +234,7 @@ def predicted_sinr(k, ex, ey, t, s, st, sc):
     return (st.power[srv] * g + add) / interference_at(k, ex, ey, t, s, st, sc)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def surely_holds(k, ex, ey, s, st, sc):
     """The QoS checks' shortcut: receiver k is isolated and (ex, ey) lies within its reach
     of its relay's decided position (:func:`reach_distance`), so the exact prediction
