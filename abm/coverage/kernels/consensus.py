@@ -48,7 +48,7 @@ def cell_range(x, c, g):
     return max(k - 1, 0), min(k + 2, g)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def quiet_for(p, j, n_hub, n, px, py, parent, q2, grid=None):
     """Whether agent p may be served by relay j without interference (always, for
     q2 <= 0): no relay other than j within sqrt(q2) of p, and no agent of another relay

@@ -305,7 +305,7 @@ def raise_power(k, t, s, st, sc):
     return True
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def receiver_holds(k, t, s, st, sc, b, bx_old, by_old):
     """Whether receiver k, where it is, lets relay b move to ``(sc.rpx[b], sc.rpy[b])``
     from (bx_old, by_old) under the QoS constraint. A receiver at T + margin or above
