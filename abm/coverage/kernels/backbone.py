@@ -44,7 +44,7 @@ def count_violations(af, ai, s, nb_start, nb_items, seen, queue):
     return bad
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def neighbours(s, st, sc):
     """Backbone positions, grid buckets (the backbone grid and the radio grid) and disk
     neighbours of the state (into
@@ -59,7 +59,7 @@ def neighbours(s, st, sc):
                            sc.bg_items, sc.cell_of, sc.nb_start, sc.nb_items)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def check_connectivity(s, st, sc):
     """Count this state's violations (Theorem 1's invariant) into the counters."""
     bad = count_violations(st.af, st.ai, s, sc.nb_start, sc.nb_items, sc.seen, sc.queue)
@@ -68,14 +68,14 @@ def check_connectivity(s, st, sc):
         st.counters[C_VIOLATION_STATES] += 1
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def gabriel(s, sc):
     """The backbone's Gabriel graph (within R) into ``sc.gg_*``; returns its edges."""
     return gabriel_from_neighbours(sc.bx, sc.by, s.n_hub + 1, sc.nb_start, sc.nb_items,
                                    sc.gg_start, sc.gg_items)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def build_leaf_lists(ai, s, leaf_start, leaf_items):
     """CSR lists of each relay's ground agents, ascending."""
     nh = s.n_hub
@@ -95,7 +95,7 @@ def build_leaf_lists(ai, s, leaf_start, leaf_items):
     leaf_start[0] = 0
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def nearest_relay(k, s, af, bg_start, bg_items):
     """The relay nearest ground agent k (ties: the lower index): a look in the 3 x 3
     backbone cells around it (cells are at least R_leaf wide and its own relay is within
@@ -131,14 +131,14 @@ def nearest_relay(k, s, af, bg_start, bg_items):
     return best
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def nearest_relays(s, af, bg_start, bg_items, nearest):
     """Every ground agent's nearest relay into ``nearest[k - n_hub]``."""
     for k in range(s.n_hub, s.n):
         nearest[k - s.n_hub] = nearest_relay(k, s, af, bg_start, bg_items)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def not_nearest(s, af, ai, nearest):
     """Ground agents served by a relay farther than their nearest one."""
     bad = 0
@@ -153,13 +153,13 @@ def not_nearest(s, af, ai, nearest):
     return bad
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def bucket_leaves(s, af, lg_start, lg_items, lcell):
     """The ground agents in the radio grid (CSR of leaf indices k - n_hub, ascending)."""
     leaf_buckets(s, af, s.rg_cell, s.rgx, s.rgy, lg_start, lg_items, lcell)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def leaf_buckets(s, af, cell, gx, gy, lg_start, lg_items, lcell):
     """The ground agents in a grid of gx x gy cells of side ``cell`` (m) (CSR of leaf
     indices k - n_hub, ascending; ``lcell``: scratch of one cell per leaf)."""

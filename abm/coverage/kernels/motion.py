@@ -458,7 +458,7 @@ def move_leaves(t, s, g, st, ar, sc):
         af[k, NVY] = wy
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def evader_move(s, st, ar, sc):
     """The evader's next position: its law's direction at its speed, cut short of the
     edges; where it is once captured or when there is none."""
@@ -481,7 +481,7 @@ def evader_move(s, st, ar, sc):
     return x + sl * (tx - x), y + sl * (ty - y)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def commit(s, st, ex, ey):
     """Make every agent's next state (N* columns) its state, step the steering servos,
     move the evader to (ex, ey)."""

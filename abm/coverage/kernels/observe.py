@@ -55,7 +55,7 @@ from heteroswarm.abm.coverage.kernels.state import (
 from heteroswarm.abm.rng import uniform
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def sense(t, s, st):
     """Fields of view and relay cameras; detection draws from each agent's stream."""
     af = st.af
@@ -107,7 +107,7 @@ def sense(t, s, st):
                     ai[k, col] = 1
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def events(t, s, st):
     """Capture of the evader, manipulators caught, D reached (state after step t)."""
     af = st.af
@@ -146,7 +146,7 @@ def events(t, s, st):
                     counters[C_TARGET_STEP] = t
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def stamp_all(step, s, st, ar):
     """Stamp every ground agent's field of view of the state ``step`` (and, every
     ``camera_every`` states, the relays' camera disks); returns (new cells ever seen,

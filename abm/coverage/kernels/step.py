@@ -73,7 +73,7 @@ def begin(s, st, ar):
     st.curves[0, 2] = r0
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def radio_phase(t, s, st, sc):
     """Step 3: the radio, and the SINR counters of this step."""
     nh = s.n_hub
@@ -92,7 +92,7 @@ def radio_phase(t, s, st, sc):
     counters[C_RECEIVER_STEPS] += s.n - nh
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def assign(s, st, sc, ne):
     """Step 2: Algorithm 1 (sensors, then manipulators) over the Gabriel graph, then the
     nearest-relay handovers; counts the receivers then served by a relay that is not
