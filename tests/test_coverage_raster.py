@@ -100,3 +100,44 @@ def test_free_cells_are_the_workspace_minus_the_obstacles():
     perim = sum(shapely.Polygon(p).length for p in cfg.obstacles.values())
     assert free.sum() * 0.25 == pytest.approx(area, abs=0.5 * perim)
     assert free.shape == (200, 200)
+
+
+def brute_sector(stamp, free, ax, ay, ct, st, cos_half, rmin, rmax, cell, step):
+    """The per-cell rule of stamp_sector over every cell of the raster (numpy, no bounding
+    box): the same arithmetic, so the same cells to the bit."""
+    ny, nx = stamp.shape
+    dx = (np.arange(nx) + 0.5) * cell - ax
+    dy = (np.arange(ny) + 0.5) * cell - ay
+    dx, dy = np.meshgrid(dx, dy)
+    r2 = dx * dx + dy * dy
+    dot = dx * ct + dy * st
+    if cos_half > 0.0:
+        ang = (dot >= 0.0) & (dot * dot >= r2 * (cos_half * cos_half))
+    else:
+        ang = dot >= np.sqrt(r2) * cos_half
+    hit = (r2 <= rmax * rmax) & (r2 >= rmin * rmin) & ang & (free != 0) & (stamp != step)
+    ever = int(np.sum(hit & (stamp < 0)))
+    out = np.where(hit, step, stamp).astype(stamp.dtype)
+    return out, ever, int(hit.sum())
+
+
+def test_sector_bounding_box_holds_every_cell_of_the_per_cell_rule():
+    # random apexes (inside, on cell lines, off the raster), headings (axis-aligned
+    # included), half angles under, at and over 90 degrees, prior stamps and blocked cells
+    rng = np.random.default_rng(17)
+    cell = 1.2
+    base = rng.integers(-1, 4, (30, 30)).astype(np.int32)
+    free = (rng.random((30, 30)) > 0.1).astype(np.uint8)
+    for n in range(400):
+        ax, ay = rng.uniform(-5.0, 41.0, 2)
+        if n % 5 == 0:
+            ax = cell * rng.integers(0, 30)
+        th = rng.uniform(-math.pi, math.pi) if n % 7 else rng.integers(-2, 3) * math.pi / 2
+        half = [math.pi / 4, rng.uniform(0.01, 1.55), math.pi / 2, rng.uniform(1.6, math.pi)][n % 4]
+        rmin, rmax = rng.uniform(0.0, 1.0), rng.uniform(1.0, 9.0)
+        ct, st, ch = math.cos(th), math.sin(th), math.cos(half)
+        stamp = base.copy()
+        want, ever, now = brute_sector(base, free, ax, ay, ct, st, ch, rmin, rmax, cell, 2)
+        got = stamp_sector(ax, ay, ct, st, half, ch, rmin, rmax, cell, stamp, free, 2)
+        assert got == (ever, now)
+        assert np.array_equal(stamp, want)
