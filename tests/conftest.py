@@ -106,14 +106,16 @@ _KERNELS = {"foraging": ("heteroswarm.abm.foraging.kernels.foraging", _warm_fora
 
 
 @pytest.fixture(scope="session", autouse=True)
-def kernels_compiled(tmp_path_factory):
+def kernels_compiled(request, tmp_path_factory):
     """Both worlds' kernels compiled (or loaded from numba's cache) once per suite run.
 
-    From a fresh clone each world's compilation takes about a minute of CPU. Under
-    pytest-xdist a worker first compiles whichever world's lock it gets without waiting,
-    so two workers compile the two worlds side by side; then it waits for the other's
-    lock and loads that world from the cache instead of compiling it again. Only the
-    worlds whose kernels the collected tests import."""
+    From a fresh clone each world's compilation takes one to one and a half minutes of
+    CPU. Under pytest-xdist a worker first compiles whichever world's lock it gets
+    without waiting, so two workers compile the two worlds side by side; then it waits
+    for the other's lock and loads that world from the cache instead of compiling it
+    again. The worker that finishes first builds the firmware (if collected tests need
+    it) before it waits, instead of idling. Only the worlds whose kernels the collected
+    tests import."""
     from filelock import FileLock, Timeout
     from support.locks import exclusive
 
@@ -131,6 +133,8 @@ def kernels_compiled(tmp_path_factory):
             warm()
         finally:
             lock.release()
+    if later and any("firmware_build" in item.fixturenames for item in request.session.items):
+        request.getfixturevalue("firmware_build")
     for name, warm in later:
         with exclusive(base / f"{name}-kernels.lock"):
             warm()
