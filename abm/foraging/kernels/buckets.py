@@ -15,6 +15,19 @@ from heteroswarm.abm.foraging.kernels.jit import kernel
 
 
 @kernel(inline="always")
+def sort_ids(ids, m):
+    """Sort ``ids[:m]`` ascending in place (insertion sort: the candidates of one
+    look are few), so they are visited in index order whatever the buckets hold."""
+    for a in range(1, m):
+        v = ids[a]
+        c = a - 1
+        while c >= 0 and ids[c] > v:
+            ids[c + 1] = ids[c]
+            c -= 1
+        ids[c + 1] = v
+
+
+@kernel(inline="always")
 def bucket_axis(v, size, n):
     """The bucket index along one axis of coordinate ``v`` (cells), clipped to [0, n)."""
     b = np.int64(math.floor((v + 0.5) / size))

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from heteroswarm.abm.foraging.kernels.buckets import sort_ids
 from heteroswarm.abm.foraging.kernels.jit import kernel
 from heteroswarm.abm.foraging.kernels.layouts import iround
 from heteroswarm.abm.foraging.kernels.pheromones import add_pheromone
@@ -61,13 +62,7 @@ def drone_look(s, dr, sv, ids, tick, wrng):
             for j in range(dr.bstart[b], dr.bstart[b + 1]):
                 ids[m] = dr.bitems[j]
                 m += 1
-    for a in range(1, m):  # insertion sort: candidates are few
-        v = ids[a]
-        c = a - 1
-        while c >= 0 and ids[c] > v:
-            ids[c + 1] = ids[c]
-            c -= 1
-        ids[c + 1] = v
+    sort_ids(ids, m)
     r2max = s.view_radius * s.view_radius
     roundels, reports = dr.roundels, dr.reports
     for a in range(m):

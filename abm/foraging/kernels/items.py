@@ -18,7 +18,7 @@ The robot's position is its cell's centre; items' positions are in cells
 (x_m / cell_m - 0.5, :mod:`heteroswarm.abm.foraging.world`).
 """
 
-from heteroswarm.abm.foraging.kernels.buckets import bucket_axis
+from heteroswarm.abm.foraging.kernels.buckets import bucket_axis, sort_ids
 from heteroswarm.abm.foraging.kernels.jit import kernel
 from heteroswarm.abm.foraging.kernels.motion import perturb
 from heteroswarm.abm.foraging.kernels.state import (
@@ -58,13 +58,7 @@ def items_within(s, tags, x, y, r2, ids):
                     if dx * dx + dy * dy < r2:
                         ids[m] = k
                         m += 1
-    for a in range(1, m):  # insertion sort: candidates are few
-        v = ids[a]
-        c = a - 1
-        while c >= 0 and ids[c] > v:
-            ids[c + 1] = ids[c]
-            c -= 1
-        ids[c + 1] = v
+    sort_ids(ids, m)
     return m
 
 
