@@ -200,19 +200,21 @@ def test_listeners_see_each_row_once_it_is_on_disk_and_the_trial_state(tmp_path)
     def broken(row):
         raise RuntimeError("a listener's bug")
 
-    with running_server(tmp_path / "t", CFG) as srv, link(srv.address) as a:
+    with running_server(tmp_path / "t", CFG) as srv:
+        # the listeners before the connection: its "connect" row is committed as it opens
         srv.server.add_listener(broken)
         srv.server.add_listener(listener)
-        a.request(MAC_A)
-        assert a.request(f"{MAC_A},1,60,70,tag,4,2,1") == "ok"
-        assert a.request(f"{MAC_A},2,0,0,home") == "pheromone,60,70"
-        srv.clock.t = 100.0
-        (wp,) = srv.trial.pheromones_at(100.0)
-        rate = srv.trial.store.params[srv.trial.rule_set.names.index("pheromoneDecayRate")]
-        assert (wp.x, wp.y) == (60, 70)
-        assert wp.weight == pytest.approx(math.exp(-rate * srv.trial.store.tick_of(100.0)))
-        assert srv.trial.store.waypoints()[0].weight == 1.0  # the trial itself is unchanged
-        assert a.request(f"{MAC_A},3,0,0,") == "ok"
+        with link(srv.address) as a:
+            a.request(MAC_A)
+            assert a.request(f"{MAC_A},1,60,70,tag,4,2,1") == "ok"
+            assert a.request(f"{MAC_A},2,0,0,home") == "pheromone,60,70"
+            srv.clock.t = 100.0
+            (wp,) = srv.trial.pheromones_at(100.0)
+            rate = srv.trial.store.params[srv.trial.rule_set.names.index("pheromoneDecayRate")]
+            assert (wp.x, wp.y) == (60, 70)
+            assert wp.weight == pytest.approx(math.exp(-rate * srv.trial.store.tick_of(100.0)))
+            assert srv.trial.store.waypoints()[0].weight == 1.0  # the trial itself is unchanged
+            assert a.request(f"{MAC_A},3,0,0,") == "ok"
     kinds = [r["kind"] for r in seen]
     assert kinds[:4] == ["connect", "register", "tag", "home"] and "status" in kinds
     assert [r["seq"] for r in seen] == sorted(r["seq"] for r in seen)
