@@ -101,9 +101,11 @@ SPEC = """
     seed = 3
     metrics = ["tags_per_hour"]
     [set]
-    duration_s = 400.0
+    "robots.count" = 6
     [grid]
-    "robots.count" = [1, 2, 3, 4, 5, 6]
+    # in order (one job): the interrupt, sent as the first point's file appears, lands
+    # while the long second point runs (about 1.5 s), with compiled kernels or not
+    duration_s = [400.0, 150000.0, 410.0, 420.0, 430.0, 440.0]
 """
 
 
