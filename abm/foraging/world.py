@@ -19,7 +19,7 @@ import numpy as np
 
 from heteroswarm.abm.errors import ConfigError
 from heteroswarm.abm.foraging.config import Config
-from heteroswarm.abm.foraging.kernels.bodies import FOOTBOT_SENSORS, fill_fans, place_bodies
+from heteroswarm.abm.foraging.kernels.bodies import FOOTBOT_SENSORS, MOVE_REACH_CELLS, fill_fans, place_bodies
 from heteroswarm.abm.foraging.kernels.buckets import fill_buckets
 from heteroswarm.abm.foraging.kernels.foraging import first_targets
 from heteroswarm.abm.foraging.kernels.state import (
@@ -204,8 +204,9 @@ def make_settings(config: Config, trace: bool = False) -> Settings:
         sense, clear = IANT_COLLISION_M / cell, IANT_CLEAR_M / cell
     else:
         sense, clear = FOOTBOT_RANGE_M / cell, 0.0
-    # the reach of a body's sensing (centre to centre) fits in one robot bucket
-    robot_bucket = max(2.0 * body + max(sense, clear), 1.0)
+    # the reach of a body's sensing (centre to centre) fits in one robot bucket, and so
+    # does what a one-cell move can touch (two radii plus a diagonal: bodies.move_body)
+    robot_bucket = max(2.0 * body + max(sense, clear, MOVE_REACH_CELLS), 1.0)
     return Settings(
         width=width, height=height, nest_x=width // 2, nest_y=height // 2,
         ticks=tick_count(c), controller=c.rule_set.id,
@@ -435,7 +436,8 @@ def build_world(config: Config, seed=None, layout_seed=None, trace: bool = False
                     reports=np.zeros(len(piles), np.int64), bstart=bstart, bitems=bitems),
         bodies=Bodies(head=np.full(nb, -1, np.int64), next=np.full(nrob, -1, np.int64),
                       prev=np.full(nrob, -1, np.int64), bucket=np.zeros(nrob, np.int64),
-                      fan=np.zeros((2, 2 * fan_k + 1, 2 * fan_k + 1))),
+                      fan=np.zeros((2, 2 * fan_k + 1, 2 * fan_k + 1)),
+                      near=np.zeros(nrob, np.int64)),
         trace=Trace(robots=np.zeros((tt, nrob, N_TRACE_COLS), np.int32),
                     drone=np.zeros((tt, 2), np.float32)),
         scratch=Scratch(gains=np.zeros(8),

@@ -83,6 +83,9 @@ FOOTBOT_TURNS = 10
 #: The compass point (0 east, counter-clockwise, in eighths of a turn) of each offset
 #: (dx, dy), indexed (dy + 1) * 3 + dx + 1 (the centre, -1, is never asked for).
 COMPASS = (5, 6, 7, 4, -1, 0, 3, 2, 1)
+#: How far (cells) a move takes a centre at most, a diagonal cell, with a margin far
+#: above rounding: two radii plus this bounds what a move can touch (move_body).
+MOVE_REACH_CELLS = math.sqrt(2.0) + 1e-9
 #: The iAnt's turn while something is within 60 cm, per check.
 IANT_TURN_STEP = math.pi / 180.0
 
@@ -127,22 +130,16 @@ def place_bodies(s, ints, bd):
         link(bd, r, robot_bucket(s, ints[r, R_X], ints[r, R_Y]))
 
 
-@kernel
-def blocked(s, ints, bd, r, x, y):
-    """Would robot r's centre at cell (x, y) come closer than two radii to another's?"""
-    b = robot_bucket(s, x, y)
-    bx = b % s.rnbx
-    by = b // s.rnbx
-    for yy in range(max(by - 1, 0), min(by + 1, s.rnby - 1) + 1):
-        for xx in range(max(bx - 1, 0), min(bx + 1, s.rnbx - 1) + 1):
-            j = bd.head[yy * s.rnbx + xx]
-            while j >= 0:
-                if j != r:
-                    dx = x - ints[j, R_X]
-                    dy = y - ints[j, R_Y]
-                    if dx * dx + dy * dy < s.body_d2:
-                        return True
-                j = bd.next[j]
+@kernel(inline="always")
+def blocked(s, ints, near, m, x, y):
+    """Would a centre at cell (x, y) come closer than two radii to one of the robots
+    ``near[:m]``?"""
+    for a in range(m):
+        j = near[a]
+        dx = x - ints[j, R_X]
+        dy = y - ints[j, R_Y]
+        if dx * dx + dy * dy < s.body_d2:
+            return True
     return False
 
 
@@ -156,11 +153,11 @@ def relink(s, bd, r, x, y):
 
 
 @kernel
-def slide(s, ints, bd, r, x, y):
+def slide(s, ints, bd, r, x, y, m):
     """Robot r, kept from the neighbouring cell (x, y) by another body, slides along it
     instead: to the first free cell among the neighbours 45 degrees from (x, y),
     then those 90 degrees from it (each pair in neighbour order); True if it found
-    one."""
+    one. ``bd.near[:m]``: the robots its move could touch (:func:`move_body`)."""
     x0 = ints[r, R_X]
     y0 = ints[r, R_Y]
     want = COMPASS[(y - y0 + 1) * 3 + (x - x0 + 1)]
@@ -173,7 +170,7 @@ def slide(s, ints, bd, r, x, y):
             ny = y0 + NB_DY[k]
             if nx < 0 or ny < 0 or nx >= s.width or ny >= s.height:
                 continue
-            if not blocked(s, ints, bd, r, nx, ny):
+            if not blocked(s, ints, bd.near, m, nx, ny):
                 relink(s, bd, r, nx, ny)
                 ints[r, R_X] = nx
                 ints[r, R_Y] = ny
@@ -183,9 +180,14 @@ def slide(s, ints, bd, r, x, y):
 
 @kernel
 def move_body(s, ints, bd, r, x, y):
-    """:func:`move_to` for a robot with a body."""
-    if blocked(s, ints, bd, r, x, y):
-        return slide(s, ints, bd, r, x, y)
+    """:func:`move_to` for a robot with a body. Every cell it may take lies within one
+    diagonal of its own, so only the robots within two radii plus a diagonal of it
+    can block one: they are gathered once (one bucket walk, not one per cell
+    tried; the buckets are at least that wide, ``MOVE_REACH_CELLS``)."""
+    reach = math.sqrt(s.body_d2) + MOVE_REACH_CELLS
+    m = neighbours(s, ints, bd, r, reach * reach, bd.near)
+    if blocked(s, ints, bd.near, m, x, y):
+        return slide(s, ints, bd, r, x, y, m)
     relink(s, bd, r, x, y)
     ints[r, R_X] = x
     ints[r, R_Y] = y
@@ -319,7 +321,7 @@ def sense_bodies(s, ints, bd, r, m, sc):
     return seen
 
 
-@kernel
+@kernel(inline="always")
 def footbot_angle(s, ints, r, h, m, sc):
     """The collision vector of robot r heading h (rad) among the bodies ``sc.ids[:m]``
     (:func:`sense_bodies` done): its angle in the robot's frame (degrees, (-180, 180])
@@ -378,7 +380,7 @@ def footbot_angle(s, ints, r, h, m, sc):
     return math.atan2(vy, vx) * 180.0 / math.pi, True
 
 
-@kernel
+@kernel(inline="always")
 def footbot_turn(s, ints, r, h, m, sc):
     """CollisionDetection for robot r about to move along heading h among the bodies
     ``sc.ids[:m]`` (:func:`sense_bodies` done): the turn (rad, counter-clockwise

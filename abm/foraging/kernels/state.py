@@ -233,6 +233,8 @@ class Bodies(NamedTuple):
     # bearing and fan half-width (rad) of a body at offset (dx, dy), index [dy + K, dx + K],
     # K the sensing reach in whole cells
     fan: np.ndarray  # float64[2, 2K + 1, 2K + 1]
+    # the robots a moving robot could touch in its one-cell move (bodies.move_body)
+    near: np.ndarray  # int64[R]
 
 
 class Server(NamedTuple):
