@@ -60,9 +60,19 @@ def throughput(cfg, seeds, rounds: int = 3) -> float:
     return agent_steps(cfg) / float(np.median(best))
 
 
-def scaled_world(agents: int, duration_s: float = 120.0):
+#: The scaling series' horizon: pursuit-evasion's own (s). A larger team starts in a
+#: larger bunch that takes longer to spread (the 200-agent team about 100 s, the
+#: 20-agent one about 10 s), and that bunch's receivers hear other relays, so its QoS
+#: checks cost more per agent-step: over 120 s the series compares mostly start-up
+#: at 200 agents with mostly spread-out work at 20 (kept as a second series).
+SCALING_S = 600.0
+#: The second series' horizon (s): the mission's start-up only.
+STARTUP_S = 120.0
+
+
+def scaled_world(agents: int, duration_s: float = SCALING_S):
     """pursuit-evasion at the same density: N/4 relays, N/2 sensors, N/4 manipulators,
-    the workspace, target and obstacle scaled by sqrt(N / 20)."""
+    the workspace, target and obstacle scaled by sqrt(N / 20); ``duration_s``: s."""
     f = math.sqrt(agents / 20.0)
     side = 100.0 * f
     obstacle = [[x * f, y * f] for x, y in [[45, 12], [70, 16], [72, 40], [50, 36]]]
@@ -74,11 +84,12 @@ def scaled_world(agents: int, duration_s: float = 120.0):
         "obstacles.large": obstacle, "duration_s": duration_s})
 
 
-def scaling() -> dict:
-    """Nanoseconds per agent-step as the team grows at constant density."""
+def scaling(duration_s: float = SCALING_S) -> dict:
+    """Nanoseconds per agent-step as the team grows at constant density, over
+    ``duration_s`` (s) of the mission (the median of three seeds)."""
     out = {}
     for n in SCALING_AGENTS:
-        cfg = scaled_world(n)
+        cfg = scaled_world(n, duration_s)
         sec = float(np.median(kernel_seconds(cfg, range(3))))
         out[str(n)] = 1e9 * sec / agent_steps(cfg)
     return out
@@ -145,6 +156,7 @@ def run() -> dict:
         "teams_agent_steps_per_s": teams,
         "large_agent_steps_per_s": throughput(large, range(3)),
         "ns_per_agent_step_vs_agents": scaling(),
+        "ns_per_agent_step_vs_agents_startup": scaling(STARTUP_S),
         "reference": reference_speedup(),
     }
     for n, v in speed_floor(1).items():
@@ -154,6 +166,8 @@ def run() -> dict:
     res.update(startup("heteroswarm.abm.coverage.simulate"))
     sc = res["ns_per_agent_step_vs_agents"]
     res["scaling_200_over_20"] = sc["200"] / sc["20"]
+    su = res["ns_per_agent_step_vs_agents_startup"]
+    res["startup_200_over_20"] = su["200"] / su["20"]
     # the kernel over the shared floor at the floor's team sizes: 20 agents is
     # pursuit-evasion itself, 200 the scaled world of the scaling series
     if floor:
@@ -175,7 +189,10 @@ def format_table(res: dict) -> str:
              f"  coverage-large   {res['large_agent_steps_per_s']:.3g} agent-steps/s",
              "  ns per agent-step vs agents: " + ", ".join(
                  f"{k}: {v:.0f}" for k, v in res["ns_per_agent_step_vs_agents"].items())
-             + f"  (200/20: {res['scaling_200_over_20']:.2f})"]
+             + f"  (200/20: {res['scaling_200_over_20']:.2f}; {SCALING_S:.0f} s)",
+             f"  the same over the first {STARTUP_S:.0f} s only (start-up): " + ", ".join(
+                 f"{k}: {v:.0f}" for k, v in res["ns_per_agent_step_vs_agents_startup"].items())
+             + f"  (200/20: {res['startup_200_over_20']:.2f})"]
     for k, v in res["teams_agent_steps_per_s"].items():
         share = res.get("teams_ratio_to_floor", {}).get(k, math.nan)
         lines.append(f"  pursuit-evasion, {k}: {v:.3g} agent-steps/s, {share:.2f} of the floor")

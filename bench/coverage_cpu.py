@@ -58,6 +58,7 @@ def main() -> int:
         return 2
     spec = importlib.util.spec_from_file_location("limit_coverage", script)
     floor = importlib.util.module_from_spec(spec)
+    sys.modules["limit_coverage"] = floor  # numba's cache finds it by this name
     spec.loader.exec_module(floor)
     warm_kernels()
     floor.run(3, 5, WIDTH, RS, RC, RS / 10.0, 1)  # compile
