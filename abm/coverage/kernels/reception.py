@@ -65,9 +65,11 @@ def link_relays(k, s, af, ai, rg_start, rg_items, hubs):
     return nhub if isolated else -nhub
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def radio_step(t, s, st, sc):
-    """Shadowing, power control and every receiver's SINR (dB, into af[:, SINR])."""
+    """Shadowing, power control and every receiver's SINR (dB, into af[:, SINR]).
+    Inlined into the step, whose bundles a call would copy field by field (measured:
+    about 3 % of a pursuit-evasion step; docs/development/kernels-coverage.md)."""
     af = st.af
     ai = st.ai
     shadow = st.shadow
