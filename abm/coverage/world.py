@@ -131,18 +131,19 @@ class World:
         """Advance ``steps`` steps with the kernel's single-step entry (the first call
         also stamps the initial state, as ``run_coverage`` does; the final state's
         connectivity check is :meth:`finish`)."""
-        from heteroswarm.abm.coverage.kernels.step import begin, step
+        from heteroswarm.abm.coverage.kernels.step import advance, begin
 
         s = self.settings
         if steps < 0 or self.t + steps > s.steps:
             raise ValueError(f"steps = {steps}: {s.steps - self.t} of {s.steps} steps are left")
         if self.t == 0:
             begin(s, self.state, self.arena)
-        for _ in range(steps):
-            while not step(self.t, s, self.gains, self.state, self.arena, self.scratch,
-                           self.trace):
+        end = self.t + steps
+        while self.t < end:
+            self.t = advance(self.t, end, s, self.gains, self.state, self.arena,
+                             self.scratch, self.trace)
+            if self.t < end:
                 self._grow_neighbours()
-            self.t += 1
 
     def finish(self) -> None:
         """The connectivity check of the state reached (as the end of ``run_coverage``)."""

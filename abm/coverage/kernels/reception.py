@@ -334,13 +334,14 @@ def receiver_holds(k, t, s, st, sc, b, bx_old, by_old):
     return raise_power(k, t, s, st, sc)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def relay_move_holds(b, cx, cy, t, s, st, sc):
     """Whether relay b may move to (cx, cy) under the QoS constraint: every receiver it
     serves, and every receiver within R_s of (cx, cy), keeps it (:func:`receiver_holds`),
     each where it is now, the relays before b where they decided to go and those after
     where they are. On success the decided position of b becomes (cx, cy) and the power
-    raises stay; on failure both are undone."""
+    raises stay; on failure both are undone. Inlined: it runs for every relay that
+    moves, every step, and a call would copy the bundles field by field."""
     af = st.af
     ai = st.ai
     nh = s.n_hub

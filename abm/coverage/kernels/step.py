@@ -23,8 +23,8 @@ same snapshot):
 The state travels in the bundles of :mod:`~heteroswarm.abm.coverage.kernels.state`
 (``s`` settings, ``g`` gains, ``st`` state, ``ar`` arena, ``sc`` scratch,
 ``tr`` trace), as :func:`heteroswarm.abm.coverage.world.build_world` makes them.
-:func:`run_coverage` is :func:`begin`, :func:`step` for t = 0 .. steps - 1,
-then :func:`finish`; a test may call them one at a time.
+:func:`run_coverage` is :func:`begin`, :func:`step` for t = 0 .. steps - 1
+(through :func:`advance`), then :func:`finish`; a test may call them one at a time.
 """
 
 import math
@@ -126,7 +126,7 @@ def assign(s, st, sc, ne):
     counters[C_NOT_NEAREST] += not_nearest(s, af, ai, sc.nearest)
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, _nrt=False, inline="always")
 def step(t, s, g, st, ar, sc, tr):
     """Step t: from the state at time t to the state at t + 1 (in place), with its
     coverage counts in ``curves[t + 1]`` and, when tracing, its record. Returns False,
@@ -166,6 +166,18 @@ def step(t, s, g, st, ar, sc, tr):
 
 
 @nb.njit(cache=True, _nrt=False)
+def advance(t0, t1, s, g, st, ar, sc, tr):
+    """Steps t0 .. t1 - 1 (:func:`step`, inlined here: a call per step would copy the
+    bundles field by field); returns t1, or the step to run again once the neighbour
+    lists have more room. Both :func:`run_coverage` and the world's single steps
+    (:meth:`~heteroswarm.abm.coverage.world.World.step`) run through it."""
+    for t in range(t0, t1):
+        if not step(t, s, g, st, ar, sc, tr):
+            return t
+    return t1
+
+
+@nb.njit(cache=True, _nrt=False)
 def finish(s, st, sc):
     """The connectivity check of the final state; False (nothing done) when the
     neighbour lists need more room."""
@@ -184,9 +196,9 @@ def run_coverage(s, g, st, ar, sc, tr, t0):
     :meth:`~heteroswarm.abm.coverage.world.World.run` does both)."""
     if t0 == 0:
         begin(s, st, ar)
-    for t in range(t0, s.steps):
-        if not step(t, s, g, st, ar, sc, tr):
-            return t
+    t = advance(t0, s.steps, s, g, st, ar, sc, tr)
+    if t < s.steps:
+        return t
     if not finish(s, st, sc):
         return s.steps
     return s.steps + 1
