@@ -14,6 +14,8 @@ from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.abm.foraging.kernels.bodies import (
     FOOTBOT_COS,
     FOOTBOT_SIN,
+    MOVE_REACH_CELLS,
+    blocked,
     footbot_angle,
     footbot_avoid,
     footbot_turn,
@@ -55,6 +57,42 @@ def test_point_robots_do_overlap():
     cfg = load_config("cpfa-argos", {"robots.count": 48, "duration_s": 300.0,
                                      "robots.body_radius_m": 0.0})
     assert least_distances(cfg).min() == 0.0
+
+
+@pytest.mark.parametrize("preset, body", [("cpfa-argos", 0.03), ("cpfa-argos", 0.085),
+                                          ("cpfa-argos", 0.2), ("testbed", None)])
+def test_a_move_sees_every_body_that_blocks_a_cell_it_may_take(preset, body):
+    """A move gathers the bodies within two radii plus a diagonal of the robot (one
+    bucket walk, bodies.move_body) and checks the cells it may take, its own and its
+    eight neighbours, against them: the answer is a brute force over every robot's
+    distance (numpy), for robots packed densely at random cells."""
+    over = {"robots.count": 60}
+    if body is not None:
+        over["robots.body_radius_m"] = body
+    w = build_world(load_config(preset, over), 0)
+    s, bd = w.settings, w.state.bodies
+    rng = np.random.default_rng(7)
+    n = w.rs.shape[0]
+    # a patch where the bodies' discs cover about half the cells: blocked cells and near
+    # misses both
+    side = int(2 * s.body_r * math.sqrt(2 * math.pi * n)) + 4
+    w.rs[:, R_X] = 50 + rng.integers(0, side, n)
+    w.rs[:, R_Y] = 50 + rng.integers(0, side, n)
+    place_bodies(s, w.rs, bd)
+    reach = math.sqrt(s.body_d2) + MOVE_REACH_CELLS
+    xy = w.rs[:, [R_X, R_Y]].astype(float)
+    near_misses = 0
+    for r in range(n):
+        m = neighbours(s, w.rs, bd, r, reach * reach, bd.near)
+        others = np.delete(xy, r, axis=0)
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                c = xy[r] + (dx, dy)
+                d2 = ((others - c) ** 2).sum(axis=1)
+                want = bool((d2 < s.body_d2).any())
+                near_misses += int(not want and (d2 < (math.sqrt(s.body_d2) + 1.5) ** 2).any())
+                assert blocked(s, w.rs, bd.near, m, int(c[0]), int(c[1])) == want, (r, dx, dy)
+    assert near_misses > 20  # the patch tested the edges
 
 
 def two_robots(preset, offset, h=0.0, **over):
