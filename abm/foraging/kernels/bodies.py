@@ -224,7 +224,7 @@ def ray_to_disc(px, py, ux, uy, cx, cy, r2):
     return -b - math.sqrt(disc)
 
 
-@kernel
+@kernel(inline="always")
 def neighbours(s, ints, bd, r, reach2, ids):
     """The robots whose centres lie within sqrt(reach2) cells of robot r's, in ``ids``
     (in bucket order); returns how many."""
@@ -394,7 +394,7 @@ def footbot_turn(s, ints, r, h, m, sc):
     return -(GO_STRAIGHT_DEG + angle) * math.pi / 180.0  # SetRightTurn(37.5 + angle)
 
 
-@kernel
+@kernel(inline="always")
 def footbot_avoid(s, rb, bd, r, h, sc):
     """The foot-bot's CollisionDetection before robot r moves along h: -1 if nothing
     is ahead, else the time of its turns away. CollisionDetection runs at every
@@ -405,12 +405,21 @@ def footbot_avoid(s, rb, bd, r, h, sc):
     The turns are a function of r's cell, h and the cells of the bodies within
     reach, nothing else: a robot that meets the very same (a boxed-in robot,
     its goal's direction unchanged, nothing near it moved) repeats its last
-    turns from its memo (``R_MEMO_*``) instead of sensing again."""
-    ints = rb.ints
+    turns from its memo (``R_MEMO_*``) instead of sensing again.
+
+    Inlined, so that the common case, nothing within reach, makes no call (a call
+    copies the bundles field by field); :func:`footbot_react` does the rest."""
     reach = 2.0 * s.body_r + s.sense_range
-    m = neighbours(s, ints, bd, r, reach * reach, sc.ids)
+    m = neighbours(s, rb.ints, bd, r, reach * reach, sc.ids)
     if m == 0:
         return np.int64(-1)
+    return footbot_react(s, rb, bd, r, h, sc, m)
+
+
+@kernel
+def footbot_react(s, rb, bd, r, h, sc, m):
+    """:func:`footbot_avoid` once the bodies within reach are in ``sc.ids[:m]`` (m > 0)."""
+    ints = rb.ints
     seen = sense_bodies(s, ints, bd, r, m, sc)  # the bodies stay put while r turns
     floats = rb.floats
     x = ints[r, R_X]
@@ -487,14 +496,20 @@ def step_ahead(s, rb, bd, r):
     return move_to(s, ints, bd, r, x, y)
 
 
-@kernel
+@kernel(inline="always")
 def avoid(s, rb, bd, r, h, sc):
     """The avoidance of robot r about to move along h (rad): -1 if it goes ahead as
     planned, else the time of the turn it makes instead, now heading away (footbot:
-    :func:`footbot_avoid`; iant: the turn and the wait, the drive of
-    ``avoid_cells`` following in its next actions)."""
+    :func:`footbot_avoid`; iant: :func:`iant_avoid`)."""
     if s.avoid == AVOID_FOOTBOT:
         return footbot_avoid(s, rb, bd, r, h, sc)
+    return iant_avoid(s, rb, bd, r, h, sc)
+
+
+@kernel
+def iant_avoid(s, rb, bd, r, h, sc):
+    """The iAnt's avoidance (see :func:`avoid`): the turn and the wait, the drive of
+    ``avoid_cells`` following in its next actions."""
     ints = rb.ints
     d = iant_turn(s, ints, bd, r, h, sc.ids)
     if d == 0.0:

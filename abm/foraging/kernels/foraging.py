@@ -91,7 +91,7 @@ def travel_checks(s, params, rb, r):
     return gave_up
 
 
-@kernel
+@kernel(inline="always")
 def travel_avoid(s, rb, bd, sc, r):
     """A travelling robot's avoidance (it has a body): -1 if it makes its goal step,
     else the time of what it does instead: a cell of the iAnt's drive after turning
