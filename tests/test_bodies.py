@@ -79,7 +79,7 @@ def test_a_move_sees_every_body_that_blocks_a_cell_it_may_take(preset, body):
     w.rs[:, R_X] = 50 + rng.integers(0, side, n)
     w.rs[:, R_Y] = 50 + rng.integers(0, side, n)
     place_bodies(s, w.rs, bd)
-    reach = math.sqrt(s.body_d2) + MOVE_REACH_CELLS
+    reach = 2.0 * s.body_r + MOVE_REACH_CELLS
     xy = w.rs[:, [R_X, R_Y]].astype(float)
     near_misses = 0
     for r in range(n):

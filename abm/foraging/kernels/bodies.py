@@ -184,7 +184,7 @@ def move_body(s, ints, bd, r, x, y):
     diagonal of its own, so only the robots within two radii plus a diagonal of it
     can block one: they are gathered once (one bucket walk, not one per cell
     tried; the buckets are at least that wide, ``MOVE_REACH_CELLS``)."""
-    reach = math.sqrt(s.body_d2) + MOVE_REACH_CELLS
+    reach = 2.0 * s.body_r + MOVE_REACH_CELLS
     m = neighbours(s, ints, bd, r, reach * reach, bd.near)
     if blocked(s, ints, bd.near, m, x, y):
         return slide(s, ints, bd, r, x, y, m)
