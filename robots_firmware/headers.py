@@ -27,6 +27,7 @@ try:
     from heteroswarm.abm.errors import ConfigError
     from heteroswarm.abm.foraging.params import RULE_SETS
     from heteroswarm.abm.foraging.params import rule_set as get_rule_set
+    from heteroswarm.abm.io import atomic_write_text
     from heteroswarm.abm.rng import DECISION_STREAM
     from heteroswarm.robots_firmware import protocol
     from heteroswarm.robots_firmware.export import HEADER_VERSION, load_source, render_header
@@ -123,14 +124,13 @@ def render_default_params_header(params: str | None = None, rule_set: str | None
 def _write_if_changed(path: Path, text: str) -> bool:
     if path.is_file() and path.read_text() == text:
         return False
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    atomic_write_text(path, text)  # a cut-off build must not leave half a header
     return True
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m heteroswarm.robots_firmware.headers", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m heteroswarm.robots_firmware.headers",
+                                 description=__doc__.split("\n")[0])
     ap.add_argument("outdir", type=Path)
     ap.add_argument("--params", help="run directory or parameter file for the compiled-in defaults")
     ap.add_argument("--rule-set", help="rule set of the schema defaults (default iant13); "

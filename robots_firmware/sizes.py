@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from heteroswarm.abm.io import atomic_write_text
+
 #: Our build name -> (boards.txt prefix for flash, for RAM, MCU).
 BOARDS = {
     "uno": ("uno", "uno", "atmega328p"),
@@ -94,7 +96,7 @@ def main(argv=None) -> int:
             f"  ({100 * flash / fmax:.1f}% flash, {100 * ram / rmax:.1f}% RAM){'' if fits else '  DOES NOT FIT'}"
         )
     if args.out:
-        args.out.write_text(json.dumps(report, indent=2) + "\n")
+        atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
     return 0 if ok else 1
 
 
