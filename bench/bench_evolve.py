@@ -12,11 +12,9 @@ from __future__ import annotations
 import io
 import os
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
-
 
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.abm.seeding import as_seed_sequence

@@ -9,7 +9,6 @@ import sys
 import tempfile
 
 
-
 def startup(module: str) -> dict:
     """Seconds to import ``module`` and run its ``warm_kernels()`` in a new process:
     with an empty numba cache (first call, compiling) and with the cache it left."""

@@ -7,7 +7,14 @@ import pytest
 from matplotlib.collections import LineCollection
 from matplotlib.container import BarContainer
 
-from heteroswarm.analysis.figures import collection_bars, coverage_curves, ga_curves, save_figure, sinr_series, snapshots
+from heteroswarm.analysis.figures import (
+    collection_bars,
+    coverage_curves,
+    ga_curves,
+    save_figure,
+    sinr_series,
+    snapshots,
+)
 
 
 def test_collection_bars_heights_are_the_means_and_whiskers_the_standard_errors():

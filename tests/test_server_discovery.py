@@ -16,6 +16,7 @@ import sys
 import threading
 
 import pytest
+
 from heteroswarm.robots_firmware.server.discovery import (
     SERVICE_NAME,
     SERVICE_TYPE,

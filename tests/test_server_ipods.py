@@ -10,6 +10,8 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from server_support import memory_dir, running_server
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.robots_firmware.server.inputs import load_server_config
 from heteroswarm.robots_firmware.server.ipods import (
@@ -23,7 +25,6 @@ from heteroswarm.robots_firmware.server.ipods import (
     Replay,
     summary,
 )
-from server_support import memory_dir, running_server
 
 MACS = ["00:1E:C2:B4:2A:1F", "00:1E:C2:B4:2A:20"]
 # The sample evolvedParameters.plist of iAnt-Sim-CLI (robots facts section 3), all 8 keys.

@@ -18,9 +18,10 @@ import threading
 import time
 
 import pytest
+from server_support import MAC_A, MAC_B, link, memory_dir, raw_socket, read_reply, running_server
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.robots_firmware.server.tcp import LINES_PER_TURN, REFUSED_PER_S
-from server_support import MAC_A, MAC_B, link, memory_dir, raw_socket, read_reply, running_server
 
 TIMEOUT = 30.0  # s: a bound on every wait, never a measurement
 CFG15 = load_config("testbed", {"controller": "cpfa7"})

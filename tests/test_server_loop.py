@@ -8,6 +8,7 @@ list."""
 
 import numpy as np
 import pytest
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.abm.foraging.kernels.foraging import run_foraging
 from heteroswarm.abm.foraging.kernels.state import C_DELIVERIES, C_PHEROMONES, P_X, P_Y

@@ -11,10 +11,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.abm.rng import PCG32
 from heteroswarm.robots_firmware.server.trial import Trial
-from scipy import stats
 
 MACS = [f"02:00:00:00:00:{i:02X}" for i in range(8)]
 

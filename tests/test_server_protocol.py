@@ -8,9 +8,10 @@ out from the sources, not computed by the server's code."""
 import plistlib
 
 import pytest
+from server_support import MAC_A, MAC_B, Talker, link, running_server
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.robots_firmware.server.inputs import load_server_config
-from server_support import MAC_A, MAC_B, Talker, link, running_server
 
 # The sample evolvedParameters.plist of iAnt-Sim-CLI (robots facts section 3), all 8 keys.
 SAMPLE_PLIST = {

@@ -19,11 +19,12 @@ import time
 
 import pandas as pd
 import pytest
+from server_support import link, running_server
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.robots_firmware.bridge import BridgeError
 from heteroswarm.robots_firmware.server.inputs import load_server_config
 from heteroswarm.robots_firmware.server.journal import REPLAYED
-from server_support import link, running_server
 
 TIMEOUT = 60.0  # s: bounds, never measurements
 # pheromones lose 1 - e^-4.5 = 99 % of their weight over an outage and reach the removal

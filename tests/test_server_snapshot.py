@@ -8,6 +8,7 @@ large log is in make bench.)"""
 import json
 
 import pytest
+
 from heteroswarm.abm.foraging.config import load_config
 from heteroswarm.robots_firmware.server.journal import TrialDirectory
 

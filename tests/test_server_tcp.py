@@ -10,8 +10,9 @@ import socket
 import time
 
 import pytest
-from heteroswarm.abm.foraging.config import load_config
 from server_support import MAC_A, MAC_B, link, raw_socket, read_reply, running_server
+
+from heteroswarm.abm.foraging.config import load_config
 
 # the cpfa7 set's travel give-up is per 0.5 s of driving: check it as often, so it is sent as it is
 CFG = load_config("testbed", {"controller": "cpfa7", "robots.drop_check_s": 0.5})

@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from heteroswarm.abm.foraging.config import Config
 from heteroswarm.abm.foraging.kernels.decisions import lay_pheromone
 from heteroswarm.abm.foraging.kernels.pheromones import add_pheromone, decay_pheromones, select_pheromone

@@ -33,6 +33,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from heteroswarm.abm.foraging.config import Config
 from heteroswarm.abm.foraging.kernels.decisions import poisson_cdf
 from heteroswarm.abm.foraging.params import convert_vector
