@@ -12,7 +12,7 @@ FLOORS := .venv-floors
 # Seconds the minimum-versions job may take, install included (CI's clock is 90 min).
 FLOORS_TIMEOUT ?= 1500
 
-.PHONY: demo test test-floors bench docs firmware firmware-deps browser-deps clean
+.PHONY: demo test test-floors lint bench docs firmware firmware-deps browser-deps clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -41,6 +41,10 @@ test-floors: $(STAMP)
 		--resolution lowest-direct -e '.[test,dask]'
 	NUMBA_CACHE_DIR=$(abspath $(FLOORS))/numba-cache timeout $(FLOORS_TIMEOUT) \
 		$(FLOORS)/bin/python -m pytest -q -m floors -n 2 -p no:cacheprovider
+
+# ruff's rules of pyproject.toml ([tool.ruff]) over the whole tree; not part of make test.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
 
 firmware-deps:
 	$(MAKE) -C robots_firmware deps
