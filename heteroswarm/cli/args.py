@@ -11,9 +11,12 @@ ends in status 130.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+import threading
+import time
 
 from heteroswarm.abm.errors import ConfigError, WorkerError
 
@@ -22,15 +25,20 @@ __all__ = [
     "Parser",
     "add_replicate_args",
     "add_world_args",
+    "compile_notice",
     "jobs",
     "json_line",
     "positive_int",
     "run_parser",
     "seed",
     "tcp_port",
+    "warm_world",
 ]
 
 EXIT_BAD_INPUT = 2
+#: Seconds a world's warm-up may take before the command says it is compiling (a
+#: warm-up from numba's cache takes well under one).
+COMPILE_NOTICE_S = 2.0
 
 
 class Parser(argparse.ArgumentParser):
@@ -115,6 +123,48 @@ def add_replicate_args(p: argparse.ArgumentParser, trace_help: str) -> None:
                    help="progress bar on stderr (default: when it is a terminal)")
 
 
+@contextlib.contextmanager
+def compile_notice(what: str, after_s: float | None = None):
+    """Say on stderr that ``what`` is being compiled if the block still runs after
+    ``after_s`` seconds (default :data:`COMPILE_NOTICE_S`), and when it ends how long
+    it took (s); say nothing if it ends sooner.
+
+    numba compiles a world's kernels on the first run after an install or a change
+    (a minute or two) and loads them from its cache afterwards: without a word, that
+    first run looks hung."""
+    lock = threading.Lock()
+    state = {"done": False, "shown": False}
+
+    def say():
+        with lock:
+            if not state["done"]:
+                state["shown"] = True
+                print(f"heteroswarm: compiling {what} (numba, once after an install or a change; "
+                      "later runs load them from its cache) ...", file=sys.stderr, flush=True)
+
+    start = time.monotonic()
+    timer = threading.Timer(COMPILE_NOTICE_S if after_s is None else after_s, say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        with lock:
+            state["done"] = True
+            if state["shown"]:
+                print(f"heteroswarm: {what}: compiled in {time.monotonic() - start:.0f} s",
+                      file=sys.stderr, flush=True)
+
+
+def warm_world(name: str) -> None:
+    """Compile (or load) world ``name``'s kernels, with :func:`compile_notice`."""
+    from heteroswarm.abm.worlds import get_world
+
+    with compile_notice(f"the {name} kernels"):
+        get_world(name).warm()
+
+
 def run_replicates(args, cfg, simulate):
     """The replicate commands' common part: check ``--out``/``--trace`` before any run,
     run ``simulate`` (a world's) with the command's options, write the tables; the result."""
@@ -123,6 +173,7 @@ def run_replicates(args, cfg, simulate):
     for opt in ("out", "trace"):
         if getattr(args, opt) is not None:
             check_table_path(getattr(args, opt), opt)
+    warm_world(cfg["world"])
     result = simulate(cfg, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
                       trace=args.trace is not None, progress=args.progress)
     result.write(runs=args.out, trace=args.trace)

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from heteroswarm.abm.errors import ConfigError
-from heteroswarm.cli.args import jobs, json_line, seed
+from heteroswarm.cli.args import compile_notice, jobs, json_line, seed
 
 __all__ = ["default_out", "register", "run"]
 
@@ -181,6 +181,8 @@ def run(args) -> int:
         print(f"evolve {objective.name} [{objective.config.config_hash()}]: {ga.name} GA, "
               f"{ga.population} x {ga.generations} x {ga.evaluations}, seed {seed}, "
               f"{ev.describe()}; run directory {run_dir}", file=sys.stderr, flush=True)
+        with compile_notice(f"the {objective.config['world']} kernels"):
+            objective.warm()
         result = evolve(objective, ga, seed, evaluator=ev, run_dir=run_dir, resume=resume,
                         progress=args.progress, initial=initial)
     if result.interrupted is not None:
