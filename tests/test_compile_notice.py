@@ -89,3 +89,57 @@ def test_a_warm_cache_says_nothing(capsys):
     assert main(["simulate", "testbed", "--set", "duration_s=60", "--replicates", "1",
                  "--no-progress"]) == 0
     assert "compiling" not in capsys.readouterr().err
+
+
+def test_reproduce_announces_the_warm_up_of_both_worlds_before_any_experiment(
+        monkeypatch, capsys, tmp_path):
+    import heteroswarm.analysis.reproduce as rep
+    from heteroswarm.abm.worlds import get_world
+
+    monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
+    for world in ("foraging", "coverage"):
+        slow(monkeypatch, get_world(world), 0.2)
+
+    def interrupted(*a, **k):  # the first experiment never starts: Ctrl-C
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rep, "reproduce", interrupted)
+    assert main(["reproduce", "--quick", "--out", str(tmp_path / "r"), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err
+    assert err.count("heteroswarm: compiling the coverage kernels") == 1, err
+
+
+def test_sweep_announces_the_warm_up_of_its_base_world(monkeypatch, capsys, tmp_path):
+    from pathlib import Path
+
+    import heteroswarm.analysis.sweep as sweep
+    from heteroswarm.abm.worlds import get_world
+
+    monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
+    slow(monkeypatch, get_world("foraging"))
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "run_sweep", interrupted)
+    spec = Path(__file__).resolve().parents[1] / "data" / "sweeps" / "drone.toml"  # base: testbed
+    assert main(["sweep", str(spec), "--quick", "--out", str(tmp_path / "s"), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err
+
+
+def test_demo_announces_the_warm_up_of_the_foraging_world(monkeypatch, capsys, tmp_path):
+    import heteroswarm.analysis.demo as demo
+    from heteroswarm.abm.worlds import get_world
+
+    monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
+    slow(monkeypatch, get_world("foraging"))
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(demo, "run_demo", interrupted)
+    assert main(["demo", "--out", str(tmp_path / "d"), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import functools
 
-from heteroswarm.cli.args import jobs, positive_int, seed
+from heteroswarm.cli.args import jobs, positive_int, seed, warm_world
 
 __all__ = ["add_arguments", "register", "run"]
 
@@ -51,6 +51,7 @@ def run(args) -> int:
     from heteroswarm.analysis.demo import run_demo
 
     check_output_dir(args.out, "--out")
+    warm_world("foraging")
     res = run_demo(args.out, seed=args.seed, jobs=args.jobs, replicates=args.replicates,
                    progress=args.progress, say=functools.partial(print, flush=True),
                    population=args.population, generations=args.generations,

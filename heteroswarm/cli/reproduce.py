@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import functools
 
-from heteroswarm.cli.args import jobs, seed
+from heteroswarm.cli.args import jobs, seed, warm_world
 
 
 def register(sub) -> argparse.ArgumentParser:
@@ -37,6 +37,8 @@ def run(args) -> int:
     check_output_dir(args.out, "--out")
     say = functools.partial(print, flush=True)
     try:
+        for world in ("foraging", "coverage"):  # the paper's two halves
+            warm_world(world)
         res = reproduce(args.out, Settings(quick=args.quick, seed=args.seed, jobs=args.jobs),
                         say=say, progress=args.progress)
     except KeyboardInterrupt:

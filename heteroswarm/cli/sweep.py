@@ -8,7 +8,7 @@ import functools
 from pathlib import Path
 
 from heteroswarm.abm.errors import ConfigError
-from heteroswarm.cli.args import jobs, positive_int, seed
+from heteroswarm.cli.args import jobs, positive_int, seed, warm_world
 
 __all__ = ["register", "run"]
 
@@ -46,6 +46,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from heteroswarm.abm.io import check_output_dir
+    from heteroswarm.abm.worlds import world_of_file
     from heteroswarm.analysis.sweep import BACKENDS, default_out, format_paired, load_sweep, run_sweep
 
     if args.backend not in BACKENDS:
@@ -54,6 +55,7 @@ def run(args) -> int:
     sweep = load_sweep(args.sweep_file, quick=args.quick)
     root = sweep.seed if args.seed is None else args.seed
     out = check_output_dir(Path(args.out) if args.out else default_out(sweep, root), "--out")
+    warm_world(world_of_file(sweep.base))
     res = run_sweep(sweep, out, replicates=args.replicates, seed=args.seed, jobs=args.jobs,
                     backend=args.backend, progress=args.progress,
                     say=functools.partial(print, flush=True))
