@@ -44,13 +44,15 @@ def test_an_exception_in_the_block_cancels_the_notice(capsys):
     assert capsys.readouterr().err == ""
 
 
-def slow(monkeypatch, owner, seconds=0.3):
-    """Make ``owner.warm`` take at least ``seconds`` (a first compile, in short)."""
+def slow(monkeypatch, owner, seconds=0.3, then_warm=True):
+    """Make ``owner.warm`` take at least ``seconds`` (a first compile, in short);
+    ``then_warm=False``: only the wait, for a command stopped before it runs anything
+    (no kernels compiled for nothing)."""
     inner = owner.warm
 
     def warm(*a):
         time.sleep(seconds)
-        return inner(*a)
+        return inner(*a) if then_warm else None
 
     monkeypatch.setattr(owner, "warm", warm)
 
@@ -98,7 +100,7 @@ def test_reproduce_announces_the_warm_up_of_both_worlds_before_any_experiment(
 
     monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
     for world in ("foraging", "coverage"):
-        slow(monkeypatch, get_world(world), 0.2)
+        slow(monkeypatch, get_world(world), 0.2, then_warm=False)
 
     def interrupted(*a, **k):  # the first experiment never starts: Ctrl-C
         raise KeyboardInterrupt
@@ -117,7 +119,7 @@ def test_sweep_announces_the_warm_up_of_its_base_world(monkeypatch, capsys, tmp_
     from heteroswarm.abm.worlds import get_world
 
     monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
-    slow(monkeypatch, get_world("foraging"))
+    slow(monkeypatch, get_world("foraging"), then_warm=False)
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
@@ -134,7 +136,7 @@ def test_demo_announces_the_warm_up_of_the_foraging_world(monkeypatch, capsys, t
     from heteroswarm.abm.worlds import get_world
 
     monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
-    slow(monkeypatch, get_world("foraging"))
+    slow(monkeypatch, get_world("foraging"), then_warm=False)
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
