@@ -1,7 +1,9 @@
 """The word a command says while numba compiles a world's kernels: once, on stderr,
 only when the warm-up is slow, and timed when it ends."""
 
+import importlib
 import time
+from pathlib import Path
 
 import pytest
 
@@ -93,55 +95,29 @@ def test_a_warm_cache_says_nothing(capsys):
     assert "compiling" not in capsys.readouterr().err
 
 
-def test_reproduce_announces_the_warm_up_of_both_worlds_before_any_experiment(
-        monkeypatch, capsys, tmp_path):
-    import heteroswarm.analysis.reproduce as rep
+SWEEP = Path(__file__).resolve().parents[1] / "data" / "sweeps" / "drone.toml"  # base: testbed
+
+
+def stop(*a, **k):  # the command's long job never starts: Ctrl-C
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("command, module, job, worlds", [
+    (["reproduce", "--quick"], "heteroswarm.analysis.reproduce", "reproduce",
+     ("foraging", "coverage")),  # the paper's two halves, before the first experiment
+    (["sweep", str(SWEEP), "--quick"], "heteroswarm.analysis.sweep", "run_sweep", ("foraging",)),
+    (["demo"], "heteroswarm.analysis.demo", "run_demo", ("foraging",)),
+], ids=["reproduce", "sweep", "demo"])
+def test_a_long_command_announces_the_warm_up_of_its_worlds_before_its_job(
+        command, module, job, worlds, monkeypatch, capsys, tmp_path):
     from heteroswarm.abm.worlds import get_world
 
     monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
     for world in ("foraging", "coverage"):
         slow(monkeypatch, get_world(world), 0.2, then_warm=False)
-
-    def interrupted(*a, **k):  # the first experiment never starts: Ctrl-C
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(rep, "reproduce", interrupted)
-    assert main(["reproduce", "--quick", "--out", str(tmp_path / "r"), "--no-progress"]) == 130
+    monkeypatch.setattr(importlib.import_module(module), job, stop)
+    assert main([*command, "--out", str(tmp_path / "out"), "--no-progress"]) == 130
     err = capsys.readouterr().err
-    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err
-    assert err.count("heteroswarm: compiling the coverage kernels") == 1, err
-
-
-def test_sweep_announces_the_warm_up_of_its_base_world(monkeypatch, capsys, tmp_path):
-    from pathlib import Path
-
-    import heteroswarm.analysis.sweep as sweep
-    from heteroswarm.abm.worlds import get_world
-
-    monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
-    slow(monkeypatch, get_world("foraging"), then_warm=False)
-
-    def interrupted(*a, **k):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(sweep, "run_sweep", interrupted)
-    spec = Path(__file__).resolve().parents[1] / "data" / "sweeps" / "drone.toml"  # base: testbed
-    assert main(["sweep", str(spec), "--quick", "--out", str(tmp_path / "s"), "--no-progress"]) == 130
-    err = capsys.readouterr().err
-    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err
-
-
-def test_demo_announces_the_warm_up_of_the_foraging_world(monkeypatch, capsys, tmp_path):
-    import heteroswarm.analysis.demo as demo
-    from heteroswarm.abm.worlds import get_world
-
-    monkeypatch.setattr(cli_args, "COMPILE_NOTICE_S", 0.05)
-    slow(monkeypatch, get_world("foraging"), then_warm=False)
-
-    def interrupted(*a, **k):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(demo, "run_demo", interrupted)
-    assert main(["demo", "--out", str(tmp_path / "d"), "--no-progress"]) == 130
-    err = capsys.readouterr().err
-    assert err.count("heteroswarm: compiling the foraging kernels") == 1, err
+    for world in ("foraging", "coverage"):
+        said = err.count(f"heteroswarm: compiling the {world} kernels")
+        assert said == (1 if world in worlds else 0), err
